@@ -46,7 +46,14 @@ from wing_env.model.response import gust_history, simulate
 from wing_env.pipeline import build_beam, build_plant
 from wing_env.structure.beam import field_matrices
 
-__all__ = ["EnvPlant", "GustAlleviationEnv", "References", "env_plant", "reference_response"]
+__all__ = [
+    "BatchSpec",
+    "EnvPlant",
+    "GustAlleviationEnv",
+    "References",
+    "env_plant",
+    "reference_response",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -573,6 +580,38 @@ class _Buffer:
 # --- the environment ------------------------------------------------------------------------
 
 
+@dataclass(frozen=True)
+class BatchSpec:
+    """The per-episode tables and constants of a :class:`GustAlleviationEnv`, for batching.
+
+    Attributes
+    ----------
+    tables : tuple
+        Per-Mach step tables (one per grid point; internal layout, read by
+        :class:`~wing_env.envs.vector.GustAlleviationVectorEnv`).
+    failure_limit : float
+        Limit on |tip deflection| [m].
+    bound : float
+        Observation clip bound [-].
+    max_change : float or None
+        Largest change of the applied action per step (rate limit) [-], None without.
+    q_w, q_phi, r_u : float
+        Reward weights (see the env's reward).
+    sample_gust, sample_boom : bool
+        Whether the scenario draws sharp-edged gusts / N-waves.
+    """
+
+    tables: tuple[Any, ...]
+    failure_limit: float
+    bound: float
+    max_change: float | None
+    q_w: float
+    q_phi: float
+    r_u: float
+    sample_gust: bool
+    sample_boom: bool
+
+
 class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     r"""Alleviate gust and sonic-boom loads on a composite wing in supersonic flight.
 
@@ -867,6 +906,20 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     def failure_limit(self) -> float:
         """Limit on |tip deflection| [m]."""
         return self._limit
+
+    def batch_spec(self) -> BatchSpec:
+        """What a batched implementation of this env needs (the vector env's template)."""
+        return BatchSpec(
+            tables=self._tables,
+            failure_limit=self._limit,
+            bound=self._bound,
+            max_change=self._max_change,
+            q_w=self._q_w,
+            q_phi=self._q_phi,
+            r_u=self._r_u,
+            sample_gust=self._sample_gust,
+            sample_boom=self._sample_boom,
+        )
 
     @property
     def state(self) -> np.ndarray:

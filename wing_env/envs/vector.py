@@ -26,6 +26,7 @@ from wing_env.config import WingConfig
 from wing_env.envs.events import _step_range, sample_schedule
 from wing_env.envs.gust_alleviation import GustAlleviationEnv, _Table
 from wing_env.envs.scenario import EventsConfig, ScenarioConfig
+from wing_env.envs.vector_kernels import activate, advance, clip_actions, ended_ids, outputs
 
 __all__ = ["FAILURES", "INFO_NAMES", "GustAlleviationVectorEnv", "realise_batch"]
 
@@ -46,6 +47,7 @@ INFO_NAMES = (
 _ROW, _ALIAS, _XSEL, _REST, _CONST, _ZERO = range(6)
 _DISTURBANCES = ("w", "p", "l", "e")  # w_G[k], p_b^+[k], p_b^-[k+1], sigma_w e_k
 _NEVER = 2**62  # a sample index past every episode
+_NATIVE = (np.dtype(np.float32), np.dtype(np.float64))  # action dtypes the kernels take
 
 
 # --- BLAS threads ---------------------------------------------------------------------------
@@ -92,7 +94,8 @@ class BatchDisturbances:
     gust_values : ndarray (m, q)
         The velocity on [gust_breaks[:, j], gust_breaks[:, j + 1]) [m/s].
     blast_right, blast_left : ndarray (m, K)
-        As :class:`wing_env.envs.events.Disturbances` (N/m), bit for bit.
+        As :class:`wing_env.envs.events.Disturbances` (N/m), bit for bit (read-only zeros
+        when the events have no N-wave).
     turbulence : ndarray (m,) of bool
         Whether the episode has turbulence.
     sigma : ndarray (m,)
@@ -220,9 +223,12 @@ def realise_batch(
         P = np.concatenate(ends, axis=1)
         values = np.zeros((m, 2))
     # N-waves: ramps over a few steps, added in schedule order (ragged index ranges)
-    right = np.zeros((m, size))
-    left = np.zeros((m, size))
     b_max = b.count[1]
+    if b_max:
+        right = np.zeros((m, size))
+        left = np.zeros((m, size))
+    else:  # no N-wave: read-only zeros (no (m, K) allocation)
+        right = left = np.broadcast_to(np.zeros(1), (m, size))
     n_b = _draw_counts(b.count, U[:, 1])
     if b_max:
         lo, hi = _step_range(b.onset, dt, n_steps)
@@ -434,6 +440,13 @@ class _Plan:
         return np.ascontiguousarray(Gr.T, dtype=dtype)
 
 
+def _padded_width(N: int, dtype: Any) -> int:
+    """Row length >= N of a per-env array whose row stride is not a multiple of 4 KiB."""
+    item = np.dtype(dtype).itemsize
+    width = N + -N % (64 // item) + 128 // item  # whole cache lines, then two more
+    return width + 128 // item if (width * item) % 4096 == 0 else width
+
+
 def _proportional(a: Sequence[np.ndarray], b: Sequence[np.ndarray]) -> np.ndarray | None:
     """Per-table s with a_t = s_t b_t (relative 1e-13), or None."""
     out = []
@@ -473,8 +486,12 @@ class GustAlleviationVectorEnv(VectorEnv):
     filled from pre-drawn per-episode data. Outputs that are copies or multiples of another
     row (the reward rows are the first observation rows; tip deflection and twist are scaled
     copies of them) or of one input (control moment, gust velocity) are formed by one scale
-    each. Saturation, rate limit, reward, termination, truncation and autoreset are array
-    operations: no Python loop runs over the envs in a step (only over Mach groups, below).
+    each. Saturation, rate limit, the next disturbance entries, reward, termination,
+    truncation and autoreset run in four compiled loops over the envs
+    (:mod:`wing_env.envs.vector_kernels`, Numba; the same floating-point operations as the
+    single env, in the env's dtype); no Python loop runs over the envs in a step (only over
+    Mach groups, below). The rows of the per-env arrays are padded so that they are not a
+    multiple of 4 KiB apart (at N = 4096 such rows made the per-env loops ~4 x slower).
 
     With a Mach range (``mach-random``) each env draws its grid point at reset like the single
     env; the envs are grouped by grid point and each group is advanced by one product with its
@@ -634,18 +651,22 @@ class GustAlleviationVectorEnv(VectorEnv):
         self.physical_info = bool(physical_info)
         self._threads = _BlasThreads(threads)
         self._n_steps = T
-        self._tables: tuple[_Table, ...] = tpl._tables
-        self._limit = float(tpl.failure_limit)
-        self._bound = float(tpl._bound)
-        self._max_change = tpl._max_change
-        self._q_w, self._q_phi, self._r_u = tpl._q_w, tpl._q_phi, tpl._r_u
+        spec = tpl.batch_spec()
+        self._tables: tuple[_Table, ...] = spec.tables
+        self._limit = float(spec.failure_limit)
+        self._bound = float(spec.bound)
+        self._max_change = spec.max_change
+        self._q_w, self._q_phi, self._r_u = spec.q_w, spec.q_phi, spec.r_u
         # the per-env arithmetic of a step runs in the env's dtype (float64: as the single env)
-        self._adtype = self.dtype.type
-        self._neg_r_u = self._adtype(-self._r_u)
+        self._neg_r_u = self.dtype.type(-self._r_u)
+        self._neg_q_w = self.dtype.type(-self._q_w)
+        self._neg_q_phi = self.dtype.type(-self._q_phi)
+        self._mc = self.dtype.type(0.0 if self._max_change is None else self._max_change)
+        self._bound32 = np.float32(self._bound)
         active = set()
-        if tpl._sample_gust:
+        if spec.sample_gust:
             active.add("w")
-        if tpl._sample_boom:
+        if spec.sample_boom:
             active |= {"p", "l"}
         tab0 = self._tables[0]
         if tab0.plant.turbulence is not None:
@@ -656,28 +677,6 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._out = {"cw": tab0.ir, "cp": tab0.ir + 1, "sum": tab0.isum} | {
             key: tab0.iinfo + i for i, key in enumerate(INFO_NAMES)
         }
-        # leading observations that are product rows in order (copied as one block)
-        block = 0
-        while (
-            block < self._n_obs
-            and plan.kinds[block] == _ROW
-            and plan.index[block] == block
-            and self._unit(block)
-        ):
-            block += 1
-        self._obs_block = block
-        self._eye = np.eye(block, dtype=np.float32) if self.dtype == np.float32 else None
-        # or leading observations that are scaled states in order (obs_mode="full")
-        states = 0
-        while (
-            not block
-            and states < self._n_obs
-            and plan.kinds[states] == _XSEL
-            and plan.index[states] == states
-        ):
-            states += 1
-        self._obs_states = states
-        self._obs_scale = plan.scales[:states, :1].astype(self.dtype)  # (states, 1)
         self._flush_c = self.dtype.type(2.0**-600 if self.dtype == np.float64 else 2.0**-30)
         x_block = [G[: plan.n, plan.r :] for G in plan.G]
         rows = np.flatnonzero(
@@ -695,9 +694,13 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._m_u = variates_per_episode(sc.events)
         self._turb_p = sc.events.turbulence.probability if "e" in active else 0.0
         self._nf = tab0.chol.shape[1] if "e" in active else 0
-        # state: two buffers [rest | x | y] x N, the input one is self._Z[self._p]
+        # state: two buffers [rest | x | y] x N, the input one is self._Z[self._p]; the rows
+        # of the per-env arrays are padded (columns >= N unused, zero) so that they are not a
+        # multiple of 4 KiB apart: the per-env loops touch several rows at once, and rows at
+        # such distances alias in the store buffer (4K aliasing, ~4x slower loops)
         L = self._L = plan.r + plan.rows
-        self._Z = (np.zeros((L, N), self.dtype), np.zeros((L, N), self.dtype))
+        Np = _padded_width(N, self.dtype)
+        self._Z = (np.zeros((L, Np), self.dtype), np.zeros((L, Np), self.dtype))
         self._p = 0
         # two episode banks per env: the running one (self._act) and the next, pre-drawn
         n_data = len(plan.data_names)
@@ -721,8 +724,8 @@ class GustAlleviationVectorEnv(VectorEnv):
         n_seg = 2 * sc.events.gust.count[1] + 1
         self._seg_at = np.full((2, N, n_seg), -1, np.int64)  # s - 1 of a change at s >= 2
         self._seg_to = np.zeros((2, N, n_seg), self.dtype)  # the velocity from there on
-        self._cal = np.zeros((T + 4, N), self.dtype)  # the last row: unused entries
-        self._cal_set = np.zeros((T + 4, N), dtype=bool)
+        self._cal = np.zeros((T + 4, Np), self.dtype)  # the last row: unused entries
+        self._cal_set = np.zeros((T + 4, _padded_width(N, np.bool_)), dtype=bool)
         self._cal_slots = np.full((N, n_seg), T + 3, np.int64)  # each env's calendar rows
         self._clock = 0  # steps taken by the vector env
         self._bank_group = np.zeros((2, N), np.int64)
@@ -731,6 +734,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._ready = np.zeros(N, dtype=bool)  # the other bank holds an unused episode
         self._snap: list[Any] = [None] * N  # generator states before the pre-draw (Mach grid)
         self._rngs: list[np.random.Generator | None] = [None] * N
+        self._all_seeded = False  # every env has its generator
         # per-env episode values
         self._arange = np.arange(N)
         self._k = np.zeros(N, np.int64)
@@ -743,13 +747,21 @@ class GustAlleviationVectorEnv(VectorEnv):
             np.repeat(plan.scales[:, :1], N, axis=1).astype(self.dtype) if self._multi else None
         )
         self._members: list[tuple[int, np.ndarray]] = [(0, self._arange)]
-        self._recipe = self._recipes()
+        self._code, self._row, self._scales = self._recipes()
+        self._info_cols = np.array(
+            [self._out[key] for key in INFO_NAMES] if self.physical_info else [], np.int64
+        )
+        self._penalty_one = self._penalty_t[:1].copy()
+        self._W = np.zeros((self._n_obs + 4, Np), self.dtype)  # scratch of the outputs kernel
+        self._none = {  # empty stand-ins for the step-only arguments of the outputs kernel
+            "v": np.zeros(0, self.dtype),
+            "f": np.zeros(0),
+            "b": np.zeros(0, bool),
+            "u": np.zeros(0, np.uint8),
+        }
         self._ended = np.zeros(N, dtype=bool)  # ended in the last step (autoreset / disabled)
         self._any_ended = False
         self._started = False
-
-    def _unit(self, j: int) -> bool:
-        return bool(np.all(self._plan.scales[j] == 1.0))
 
     # -- properties -------------------------------------------------------------------------
 
@@ -792,7 +804,7 @@ class GustAlleviationVectorEnv(VectorEnv):
     def states(self) -> np.ndarray:
         """Current states x_k (N, n), zero-padded to the largest plant of the Mach grid."""
         p = self._plan
-        return self._Z[self._p][p.r : p.r + p.n].T.copy()
+        return self._Z[self._p][p.r : p.r + p.n, : self.num_envs].T.copy()
 
     def schedule(self, index: int) -> tuple[Any, ...]:
         """The events of env ``index``'s episode (the single env's ``schedule``)."""
@@ -867,8 +879,7 @@ class GustAlleviationVectorEnv(VectorEnv):
             self._fill(need, None if groups is None else groups[need])
             Zin, Zalt = self._Z[self._p], self._Z[1 - self._p]
             self._activate(ids, Zin, Zalt)
-            obs, vals, info = self._outputs(Zin, Zalt)
-        self._cost = self._cost_of(vals)
+            obs, info, _ = self._outputs(Zin, Zalt)
         self._ended[ids] = False
         self._any_ended = bool(self._ended.any())
         self._started = True
@@ -930,13 +941,15 @@ class GustAlleviationVectorEnv(VectorEnv):
         snap = self._snap if self._multi else None
         # each env's draws from its own generator, in the single env's order
         idl = ids.tolist()
-        for i in idl:
-            if rngs[i] is None:
-                rngs[i] = seeding.np_random()[0]
+        if not self._all_seeded:
+            for i in idl:
+                if rngs[i] is None:
+                    rngs[i] = seeding.np_random()[0]
+            self._all_seeded = all(rng is not None for rng in rngs)
         if not (pick or snap is not None or p_turb > 0 or S is not None):
-            idl = []  # only the uniform block: the short loop below
-            for rng, u in zip([rngs[i] for i in ids.tolist()], U):
-                rng.random(out=u)
+            for j, i in enumerate(idl):  # only the uniform block
+                rngs[i].random(out=U[j])
+            idl = []
         for j, i in enumerate(idl):
             rng = rngs[i]
             if snap is not None:
@@ -951,8 +964,13 @@ class GustAlleviationVectorEnv(VectorEnv):
             if S is not None:
                 rng.standard_normal(out=S[j])
         bank = 1 - self._act[ids]
-        self._bank_U[bank, ids] = U
-        self._bank_group[bank, ids] = g_new
+        at_bank = bank * self.num_envs + ids  # (bank, env) as a flat index: faster scatters
+
+        def put(arr: np.ndarray, values: np.ndarray) -> None:
+            arr.reshape(-1, *arr.shape[2:])[at_bank] = values
+
+        put(self._bank_U, U)
+        put(self._bank_group, g_new)
         dist = realise_batch(U, sc.events, T, sc.dt, self._dt_tau_t[g_new], self._unit_t[g_new])
         data: dict[str, np.ndarray] = {}  # z[k][e], k = 0..T, of the single env's rows
         if plan.segment:
@@ -961,8 +979,8 @@ class GustAlleviationVectorEnv(VectorEnv):
             w1 = values[np.arange(m), first]
             data["w"] = np.column_stack([values[:, 0], w1])  # samples 0, 1
             at = breaks[:, 1:-1]  # changes from sample 2 on (segments are non-empty)
-            self._seg_at[bank, ids] = np.where((at >= 2) & (at < _NEVER), at - 1, -1)
-            self._seg_to[bank, ids] = values[:, 1:]
+            put(self._seg_at, np.where((at >= 2) & (at < _NEVER), at - 1, -1))
+            put(self._seg_to, values[:, 1:])
         for e in plan.data_names:
             if e == "w":
                 col = dist.gust
@@ -1012,8 +1030,8 @@ class GustAlleviationVectorEnv(VectorEnv):
                 y += x0.astype(self.dtype) @ Yu[: tab.n]
                 xy[sel, : tab.n] = x0
             y0[sel] = y
-        self._bank_in[bank, ids] = col_in
-        self._bank_alt[bank, ids] = col_alt
+        put(self._bank_in, col_in)
+        put(self._bank_alt, col_alt)
         self._ready[ids] = True
 
     def _activate(self, ids: np.ndarray, Zin: np.ndarray, Zalt: np.ndarray) -> None:
@@ -1025,28 +1043,13 @@ class GustAlleviationVectorEnv(VectorEnv):
         if not len(ids):
             return
         plan = self._plan
-        bank = 1 - self._act[ids]
-        self._act[ids] = bank
-        self._ready[ids] = False
-        Zin[:, ids] = self._bank_in[bank, ids].T
-        Zalt[: plan.r, ids] = self._bank_alt[bank, ids].T
-        self._k[ids] = 0
-        self._u[ids] = 0.0
-        if plan.data_names:
-            self._base[ids] = self._bank_base[bank, ids]
-        if plan.segment:
-            # drop the old episode's pending changes, schedule the new ones: the change at
-            # sample s is needed by the step with pre-step k = s - 2, clock + s - 1 from now
-            ring = len(self._cal) - 1
-            col = ids[:, None]
-            self._cal_set[self._cal_slots[ids], col] = False
-            rel = self._seg_at[bank, ids]
-            slots = np.where(rel >= 0, (rel + self._clock) % ring, ring)
-            self._cal_slots[ids] = slots
-            self._cal[slots, col] = self._seg_to[bank, ids]
-            self._cal_set[slots, col] = True
+        activate(
+            ids, self._act, self._ready, Zin, Zalt, self._bank_in, self._bank_alt, self._k,
+            self._u, self._base, self._bank_base, bool(plan.data_names), plan.segment,
+            self._cal, self._cal_set, self._cal_slots, self._seg_at, self._seg_to, self._clock,
+        )  # fmt: skip
         if self._multi:
-            g = self._bank_group[bank, ids]
+            g = self._bank_group[self._act[ids], ids]
             self._group[ids] = g
             self._penalty[ids] = self._penalty_t[g]
             self._scale[:, ids] = plan.scales[:, g]
@@ -1055,8 +1058,10 @@ class GustAlleviationVectorEnv(VectorEnv):
             parts = np.split(order, np.cumsum(counts)[:-1])
             self._members = [(g, idx) for g, idx in enumerate(parts) if idx.size]
 
-    def _autoreset(self, ids: np.ndarray, Zin: np.ndarray, Zalt: np.ndarray) -> None:
-        if not self._ready[ids].all():
+    def _autoreset(
+        self, ids: np.ndarray, Zin: np.ndarray, Zalt: np.ndarray, all_ready: bool | None = None
+    ) -> None:
+        if not (self._ready[ids].all() if all_ready is None else all_ready):
             self._fill(np.flatnonzero(~self._ready), None)  # all stale envs, in one batch
         self._activate(ids, Zin, Zalt)
 
@@ -1101,9 +1106,11 @@ class GustAlleviationVectorEnv(VectorEnv):
             or actions.dtype.kind != "f"
         ):
             raise self._action_error(actions)
-        with np.errstate(all="ignore"):  # a sum of finite values may overflow
-            if not np.isfinite(actions.sum()) and not np.isfinite(actions).all():
+        if actions.dtype not in _NATIVE:  # (float16, longdouble: NumPy's check and cast)
+            if not np.isfinite(actions).all():
                 raise self._action_error(actions)
+            with np.errstate(all="ignore"):
+                actions = actions.astype(np.float64)
         if not self._started:
             raise RuntimeError("step() called before reset(); call reset() first")
         any_ended = self._any_ended
@@ -1113,23 +1120,19 @@ class GustAlleviationVectorEnv(VectorEnv):
                 f"step(): envs {idx[:8].tolist()} have ended (autoreset_mode=DISABLED); reset "
                 "them with reset(options={'reset_mask': mask})"
             )
+        a = np.empty(self.num_envs, self.dtype)
+        Zc = self._Z[self._p]
+        if not clip_actions(actions, a, self._u, self._mc, self._max_change is not None, Zc[0]):
+            raise self._action_error(actions)
         with self._threads, np.errstate(all="ignore"):
-            return self._step(actions[:, 0].astype(self._adtype), any_ended)
+            return self._step(a, any_ended)
 
     def _step(
         self, a: np.ndarray, any_ended: bool
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         plan = self._plan
         r, n = plan.r, plan.n
-        N = self.num_envs
-        np.minimum(np.maximum(a, -1.0, out=a), 1.0, out=a)
-        mc = self._max_change
-        if mc is not None:
-            u = self._u
-            change = a - u
-            a = np.where(change > mc, u + mc, np.where(change < -mc, u - mc, a))
         Zc, Zn = self._Z[self._p], self._Z[1 - self._p]
-        Zc[0] = a
         if self._multi:
             for g, idx in self._members:
                 Zn[r:, idx] = plan.G[g] @ Zc[: r + n, idx]
@@ -1145,77 +1148,37 @@ class GustAlleviationVectorEnv(VectorEnv):
                 rows = Zn[self._decoupled]
                 self._flush(rows)
                 Zn[self._decoupled] = rows
-        reward = a * self._neg_r_u
-        reward *= a
-        reward += self._cost  # -(cost + r_u a a) (the single env's association; cost < 0 here)
-        # entries of the next product: d_{k+1} (acting on x) and the read-out entries at k+2;
-        # an entry in both sets is at k+1 already in this step's read-out rows
-        k = self._k
-        nc, ns = plan.n_cur, plan.next_start
-        seg = int(plan.segment)
-        B = self._block
-        if ns or r > 1 + nc + seg:
-            f = k * B
-            f += self._base
-        if ns:
-            np.take(self._Dflat[:ns], f + B, axis=1, out=Zn[1 : 1 + ns], mode="clip")
-        if nc > ns:
-            Zn[1 + ns : 1 + nc] = Zc[1 + nc : 1 + 2 * nc - ns]
-        if seg:  # the gust at k + 2: the changes the calendar holds for this step
-            slot = self._clock % (len(self._cal) - 1)
-            changes = self._cal_set[slot]
-            row = Zn[1 + nc]  # the gust at k + 1 (read-out row of this step), then its changes
-            row[...] = Zc[1 + nc]
-            np.copyto(row, self._cal[slot], where=changes)
-            changes[:] = False
-        if r > 1 + nc + seg:
-            f += 2 * B
-            np.take(self._Dflat[ns:], f, axis=1, out=Zn[1 + nc + seg : r], mode="clip")
-        k += 1
+        # the next product's entries, k + 1, and the reward's action and state-cost terms
         ended = self._ended
         restart = any_ended and self.autoreset_mode is AutoresetMode.NEXT_STEP
+        reward = np.empty(self.num_envs, self.dtype)
+        advance(
+            Zn, Zc, self._k, self._base, self._Dflat, self._block, plan.n_cur, plan.next_start,
+            plan.segment, self._cal, self._cal_set, self._clock % (len(self._cal) - 1), a,
+            self._cost, self._neg_r_u, ended, restart, reward,
+        )  # fmt: skip
         if restart:
-            ids = np.flatnonzero(ended)
-            self._autoreset(ids, Zn, Zc)
-            a[ids] = 0.0
-            reward[ids] = 0.0
-        obs, vals, info = self._outputs(Zn, Zc)
-        self._cost = self._cost_of(vals)
-        td = vals["td"]
-        failed = np.abs(td)
-        failed = failed > self._td_limit
-        total = vals["sum"]
-        if not np.isfinite(total.sum()):  # (a NaN tip deflection makes the sum non-finite too)
-            failed |= ~np.isfinite(total)
-        trunc = k >= self.horizon
-        if restart:
-            failed[ended] = False
-            trunc[ended] = False
-        if failed.any():
-            idx = np.flatnonzero(failed)
-            penalty = self._penalty[idx] if self._multi else self._penalty_t[0]
-            reward[idx] -= penalty * (self._n_steps - k[idx])
-            if self.physical_info:
-                failure = np.zeros(N, np.uint8)  # index into FAILURES
-                failure[idx] = np.where(np.isfinite(td[idx]) & np.isfinite(total[idx]), 1, 2)
-                info["failure"] = failure
-                info["_failure"] = failed
+            ids, all_ready = ended_ids(ended, self._ready)
+            self._autoreset(ids, Zn, Zc, all_ready)
+        obs, info, (rewards, failed, trunc, failure, n_fail, n_done) = self._outputs(
+            Zn, Zc, reward, restart
+        )
+        if n_fail and self.physical_info:
+            info["failure"] = failure  # index into FAILURES
+            info["_failure"] = failed
         self._u = a
         if self.physical_info:
-            info["action_applied"] = a.astype(self.dtype)
-        if reward.dtype != np.float64:
-            reward = reward.astype(np.float64)
+            info["action_applied"] = a.copy()
         done = failed | trunc
         self._p = 1 - self._p
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
-            if done.any():
+            if n_done:
                 ids = np.flatnonzero(done)
                 final_obs = np.zeros_like(obs)
                 final_obs[ids] = obs[ids]
                 final = info
                 self._autoreset(ids, Zn, Zc)  # Zn is now the input buffer
-                obs, vals, info = self._outputs(Zn, Zc)
-                self._cost = self._cost_of(vals)
+                obs, info, _ = self._outputs(Zn, Zc)
                 if self.physical_info:
                     info["action_applied"] = self._u.astype(self.dtype)
                 info["final_obs"] = final_obs
@@ -1224,8 +1187,8 @@ class GustAlleviationVectorEnv(VectorEnv):
                 info["_final_info"] = done
         else:
             self._ended = done
-            self._any_ended = bool(done.any())
-        return obs, reward, failed, trunc, info
+            self._any_ended = n_done > 0
+        return obs, rewards, failed, trunc, info
 
     def _flush(self, x: np.ndarray) -> None:
         """Zero the tiny states (no subnormal numbers in the product), in place: x <- (x + c) - c.
@@ -1245,94 +1208,67 @@ class GustAlleviationVectorEnv(VectorEnv):
 
     # -- outputs ----------------------------------------------------------------------------
 
-    def _recipes(self) -> tuple[tuple[int, int, Any], ...]:
-        """How each output column of Y is formed: (source, row, scale).
+    def _recipes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """How each output column of Y is formed, for :func:`vector_kernels.outputs`.
 
-        Source 0: the product's y rows, 1: x rows, 2: entries, 3: a constant (the scale),
-        4: zero; scale None (1), a scalar, or the per-env row of the Mach groups.
+        Returns (code, row, scale): code 0 = row ``row`` of the state buffer (a product output
+        or a state), 1 = row ``row`` of the entries (rest rows of the other buffer), 2 = the
+        constant ``scale`` (0 for a zero column); scale (n_y, 1), or (n_y, N) per env with
+        Mach groups (a view, updated in place at each activation).
         """
         plan = self._plan
-        source = {_ROW: 0, _ALIAS: 0, _XSEL: 1, _REST: 2, _CONST: 3, _ZERO: 4}
-        out = []
-        for j, kind in enumerate(plan.kinds):
-            if self._multi:
-                scale: Any = self._scale[j]  # a view: updated in place at each reset
-            elif kind in (_CONST, _ZERO) or not self._unit(j):
-                scale = self.dtype.type(plan.scales[j, 0])
+        r, n = plan.r, plan.n
+        code = np.zeros(len(plan.kinds), np.int64)
+        row = np.zeros(len(plan.kinds), np.int64)
+        for j, (kind, idx) in enumerate(zip(plan.kinds, plan.index)):
+            if kind in (_ROW, _ALIAS):
+                row[j] = r + n + idx
+            elif kind == _XSEL:
+                row[j] = r + idx
+            elif kind == _REST:
+                code[j], row[j] = 1, idx
             else:
-                scale = None
-            out.append((source[kind], plan.index[j], scale))
-        return tuple(out)
-
-    def _emit(self, j: int, srcs: tuple[np.ndarray, ...], out: np.ndarray) -> None:
-        """Output column j of the single env's Y for all envs, into ``out``."""
-        code, row, scale = self._recipe[j]
-        if code < 3:
-            if scale is None:
-                np.copyto(out, srcs[code][row], casting="same_kind")
-            else:
-                np.multiply(srcs[code][row], scale, out=out)
-        elif code == 3:
-            out[...] = scale
-        else:
-            out[...] = 0.0
-
-    def _view(self, j: int, srcs: tuple[np.ndarray, ...]) -> np.ndarray:
-        """Output column j (a view of the buffers where it is one), for immediate use."""
-        code, row, scale = self._recipe[j]
-        if code < 3 and scale is None:
-            return srcs[code][row]
-        out = np.empty(self.num_envs, self.dtype)
-        self._emit(j, srcs, out)
-        return out
+                code[j] = 2
+        scale = self._scale if self._multi else plan.scales[:, :1].astype(self.dtype)
+        return code, row, scale
 
     def _outputs(
-        self, Zs: np.ndarray, Zr: np.ndarray
-    ) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any]]:
-        """Observations, transient values and info of the state rows Zs and the entries of Zr."""
-        plan = self._plan
-        r, n = plan.r, plan.n
-        srcs = (Zs[r + n :], Zs[r : r + n], Zr[:r])
-        b = self._obs_block
-        bound = self._bound
-        y = srcs[0][:b]
-        if b == self._n_obs and self._eye is not None and y.max() <= bound and y.min() >= -bound:
-            obs = np.matmul(y.T, self._eye)  # a transposing copy by BLAS (exact: finite y)
-        else:
-            obs = np.empty((self.num_envs, self._n_obs), np.float32)
-            if b:
-                obs[:, :b] = y.T
-            elif self._obs_states:
-                b = self._obs_states
-                scale = self._scale[:b] if self._multi else self._obs_scale
-                obs[:, :b] = (srcs[1][:b] * scale).T
-            for j in range(b, self._n_obs):
-                self._emit(j, srcs, obs[:, j])
-            if not (obs.max() <= bound and obs.min() >= -bound):
-                obs = np.nan_to_num(obs, nan=0.0, posinf=bound, neginf=-bound)
-                obs = np.clip(obs, -bound, bound)
-        o = self._out
-        vals = {key: self._view(o[key], srcs) for key in ("cw", "cp", "sum")}
-        if not self.physical_info:
-            vals["td"] = self._view(o["tip_deflection"], srcs)
-            return obs, vals, {}
-        info: dict[str, Any] = {"time": self._k * self.scenario.dt}
-        values = np.empty((len(INFO_NAMES), self.num_envs), self.dtype)
-        for row, key in zip(values, INFO_NAMES):
-            self._emit(o[key], srcs, row)
-            info[key] = row
-        vals["td"] = info["tip_deflection"]
-        return obs, vals, info
+        self,
+        Zs: np.ndarray,
+        Zr: np.ndarray,
+        reward: np.ndarray | None = None,
+        restart: bool = False,
+    ) -> tuple[np.ndarray, dict[str, Any], tuple[Any, ...]]:
+        """Observations, info and the next state cost of the state buffer Zs and entries of Zr.
 
-    def _cost_of(self, vals: dict[str, np.ndarray]) -> np.ndarray:
-        """-(q_w cw^2 + q_phi cp^2) (the single env's association), in the env's dtype."""
-        cw, cp = vals["cw"], vals["cp"]
-        cost = np.multiply(-self._q_w, cw)
-        cost *= cw
-        tmp = np.multiply(-self._q_phi, cp)
-        tmp *= cp
-        cost += tmp
-        return cost
+        With the step's ``reward`` (action and state terms, env dtype) also the step's
+        (rewards float64, failed, trunc, failure codes, number failed, number ended).
+        """
+        N = self.num_envs
+        obs = np.empty((N, self._n_obs), np.float32)
+        values = np.empty((len(self._info_cols), N), self.dtype)
+        o = self._out
+        step = reward is not None
+        if step:
+            rewards, failed = np.empty(N), np.empty(N, bool)
+            trunc, failure = np.empty(N, bool), np.empty(N, np.uint8)
+        else:
+            e = self._none
+            reward, rewards, failed, trunc, failure = e["v"], e["f"], e["b"], e["b"], e["u"]
+        time = np.empty(N) if self.physical_info else self._none["f"]
+        n_fail, n_done = outputs(
+            Zs, Zr, self._code, self._row, self._scales, self._bound32, obs, self._W,
+            self._info_cols, values, o["cw"], o["cp"], o["sum"], o["tip_deflection"],
+            self._neg_q_w, self._neg_q_phi, self._cost, step, reward, self._k, self.horizon,
+            self._ended, restart, self._td_limit,
+            self._penalty if self._multi else self._penalty_one, self._n_steps, rewards,
+            failed, trunc, failure, time, self.scenario.dt,
+        )  # fmt: skip
+        info: dict[str, Any] = {}
+        if self.physical_info:
+            info["time"] = time
+            info.update(zip(INFO_NAMES, values))
+        return obs, info, (rewards, failed, trunc, failure, n_fail, n_done)
 
     def __repr__(self) -> str:
         return (
