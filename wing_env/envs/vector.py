@@ -654,7 +654,6 @@ class GustAlleviationVectorEnv(VectorEnv):
         spec = tpl.batch_spec()
         self._tables: tuple[_Table, ...] = spec.tables
         self._limit = float(spec.failure_limit)
-        self._bound = float(spec.bound)
         self._max_change = spec.max_change
         self._q_w, self._q_phi, self._r_u = spec.q_w, spec.q_phi, spec.r_u
         # the per-env arithmetic of a step runs in the env's dtype (float64: as the single env)
@@ -662,7 +661,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._neg_q_w = self.dtype.type(-self._q_w)
         self._neg_q_phi = self.dtype.type(-self._q_phi)
         self._mc = self.dtype.type(0.0 if self._max_change is None else self._max_change)
-        self._bound32 = np.float32(self._bound)
+        self._bound32 = np.float32(spec.bound)  # the observation clip, compared in float32
         active = set()
         if spec.sample_gust:
             active.add("w")
@@ -751,7 +750,6 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._info_cols = np.array(
             [self._out[key] for key in INFO_NAMES] if self.physical_info else [], np.int64
         )
-        self._penalty_one = self._penalty_t[:1].copy()
         self._W = np.zeros((self._n_obs + 4, Np), self.dtype)  # scratch of the outputs kernel
         self._none = {  # empty stand-ins for the step-only arguments of the outputs kernel
             "v": np.zeros(0, self.dtype),
@@ -1058,10 +1056,10 @@ class GustAlleviationVectorEnv(VectorEnv):
             parts = np.split(order, np.cumsum(counts)[:-1])
             self._members = [(g, idx) for g, idx in enumerate(parts) if idx.size]
 
-    def _autoreset(
-        self, ids: np.ndarray, Zin: np.ndarray, Zalt: np.ndarray, all_ready: bool | None = None
-    ) -> None:
-        if not (self._ready[ids].all() if all_ready is None else all_ready):
+    def _autoreset(self, mask: np.ndarray, Zin: np.ndarray, Zalt: np.ndarray) -> None:
+        """Restart the envs of ``mask`` (drawing first if one has no next episode)."""
+        ids, all_ready = ended_ids(mask, self._ready)
+        if not all_ready:
             self._fill(np.flatnonzero(~self._ready), None)  # all stale envs, in one batch
         self._activate(ids, Zin, Zalt)
 
@@ -1158,8 +1156,7 @@ class GustAlleviationVectorEnv(VectorEnv):
             self._cost, self._neg_r_u, ended, restart, reward,
         )  # fmt: skip
         if restart:
-            ids, all_ready = ended_ids(ended, self._ready)
-            self._autoreset(ids, Zn, Zc, all_ready)
+            self._autoreset(ended, Zn, Zc)
         obs, info, (rewards, failed, trunc, failure, n_fail, n_done) = self._outputs(
             Zn, Zc, reward, restart
         )
@@ -1173,11 +1170,10 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._p = 1 - self._p
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
             if n_done:
-                ids = np.flatnonzero(done)
                 final_obs = np.zeros_like(obs)
-                final_obs[ids] = obs[ids]
+                final_obs[done] = obs[done]
                 final = info
-                self._autoreset(ids, Zn, Zc)  # Zn is now the input buffer
+                self._autoreset(done, Zn, Zc)  # Zn is now the input buffer
                 obs, info, _ = self._outputs(Zn, Zc)
                 if self.physical_info:
                     info["action_applied"] = self._u.astype(self.dtype)
@@ -1261,7 +1257,7 @@ class GustAlleviationVectorEnv(VectorEnv):
             self._info_cols, values, o["cw"], o["cp"], o["sum"], o["tip_deflection"],
             self._neg_q_w, self._neg_q_phi, self._cost, step, reward, self._k, self.horizon,
             self._ended, restart, self._td_limit,
-            self._penalty if self._multi else self._penalty_one, self._n_steps, rewards,
+            self._penalty if self._multi else self._penalty_t, self._n_steps, rewards,
             failed, trunc, failure, time, self.scenario.dt,
         )  # fmt: skip
         info: dict[str, Any] = {}
