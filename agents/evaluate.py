@@ -36,7 +36,7 @@ __all__ = [
     "run_task",
 ]
 
-ENV_ID = "wing_env/GustAlleviation-v0"
+ENV_ID = "wing_env/GustAlleviation-v1"
 CONTROLLERS = ("openloop", "lqr", "lqg", "clairvoyant", "ppo", "sac", "td3")
 EPISODE_METRICS = (
     "return",

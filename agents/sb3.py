@@ -30,7 +30,7 @@ __all__ = ["ALGOS", "SB3Policy", "load_hyperparameters", "train"]
 log = logging.getLogger(__name__)
 
 ALGOS = ("ppo", "sac", "td3")
-ENV_ID = "wing_env/GustAlleviation-v0"
+ENV_ID = "wing_env/GustAlleviation-v1"
 _ROOT = Path(__file__).resolve().parents[1]
 EVAL_SEED = 1_000_000  # the fixed evaluation episodes start here (disjoint from training seeds)
 _CKPT = re.compile(r"model_(\d+)_steps\.zip$")

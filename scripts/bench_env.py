@@ -27,7 +27,7 @@ from threadpoolctl import threadpool_info, threadpool_limits
 import wing_env  # noqa: F401  (registers the env)
 from wing_env.envs.bench import _env_timer
 
-ENV_ID = "wing_env/GustAlleviation-v0"
+ENV_ID = "wing_env/GustAlleviation-v1"
 SCENARIOS = ("gust", "boom", "turbulence", "mixed", "saturated", "mach-random")
 STEP_TARGET = 1.5
 RESET_TARGET = 10.0

@@ -15,6 +15,7 @@ from wing_env.pipeline import (
 )
 
 __all__ = [
+    "ENV_ID",
     "ConfigError",
     "WingConfig",
     "build_beam",
@@ -31,9 +32,22 @@ __version__ = "0.1.0"
 # --- environment registrations (the only ones) ---------------------------------------------
 import gymnasium  # noqa: E402
 
+#: The current env id (every command, config and doc uses it).
+ENV_ID = "wing_env/GustAlleviation-v1"
+
+# v1: the failure penalty is a constant (a whole episode at the limit deflection, Markov in
+# the state); episodes last the scenario's duration / dt steps (the env truncates itself).
+gymnasium.register(
+    id=ENV_ID,
+    entry_point="wing_env.envs.gust_alleviation:GustAlleviationEnv",
+    vector_entry_point="wing_env.envs.vector:GustAlleviationVectorEnv",
+)
+# v0, kept so that published v0 numbers reproduce: the same class, with the v0 penalty (the
+# remaining steps at the limit deflection) and the v0 time limit of 500 steps.
 gymnasium.register(
     id="wing_env/GustAlleviation-v0",
     entry_point="wing_env.envs.gust_alleviation:GustAlleviationEnv",
     vector_entry_point="wing_env.envs.vector:GustAlleviationVectorEnv",
-    max_episode_steps=500,  # the default 0.5 s episode at dt = 1 ms
+    max_episode_steps=500,
+    kwargs={"penalty_mode": "remaining"},
 )

@@ -14,7 +14,7 @@ from wing_env.envs import GustAlleviationEnv, NWave, SharpEdgedGust, Turbulence
 from wing_env.envs.scenario import scenario_names
 from wing_env.model.response import gust_history, n_wave_limits, simulate, steady_gust_state
 
-ENV_ID = "wing_env/GustAlleviation-v0"
+ENV_ID = "wing_env/GustAlleviation-v1"
 SCENARIOS = ("gust", "boom", "turbulence", "mixed", "saturated", "mach-random")
 
 
@@ -62,8 +62,9 @@ def test_env_checkers_pass_without_warnings(scenario, obs_mode):
 
 def test_registration():
     env = gym.make(ENV_ID, scenario="boom", config=WingConfig(), obs_mode="full")
-    assert env.spec.id == ENV_ID and env.spec.version == 0
-    assert env.spec.max_episode_steps == 500
+    assert env.spec.id == ENV_ID and env.spec.version == 1
+    assert env.spec.max_episode_steps is None  # the env truncates at duration / dt itself
+    assert env.unwrapped.scenario.failure.penalty_mode == "episode"
     assert env.unwrapped.n_steps == 500 and env.unwrapped.dt == pytest.approx(1e-3)
     obs, _ = env.reset(seed=0)
     assert obs.dtype == np.float32 and obs in env.observation_space
@@ -385,14 +386,60 @@ def test_structural_failure_terminates_with_penalty():
     assert term and not trunc and info["failure"] == "tip_deflection"
     assert abs(info["tip_deflection"]) > limit
     k = round(info["time"] / env.dt)
-    penalty = (env.n_steps - k) * (
-        limit / (2 * env.config.wing.semichord * env.references.outputs["w_hat_tip"])
-    ) ** 2
-    assert r == pytest.approx(-(x @ Q @ x) - penalty, rel=1e-10)
+    assert 0 < k < env.n_steps - 1
+    per_step = (limit / (2 * env.config.wing.semichord * env.references.outputs["w_hat_tip"])) ** 2
+    assert r == pytest.approx(-(x @ Q @ x) - env.n_steps * per_step, rel=1e-10)  # v1: constant
     with pytest.raises(RuntimeError, match="reset"):
         env.step(np.zeros(1, np.float32))
     env.reset(seed=0)
     env.step(np.zeros(1, np.float32))
+
+
+@pytest.mark.parametrize("penalty_mode", ["episode", "remaining"])
+def test_failure_reward_is_markov_in_the_full_observation(penalty_mode):
+    env = make("gust", obs_mode="full", penalty_mode=penalty_mode)
+    env.reset(seed=0, options={"events": []})
+    c_w = env.plant.output("w_hat_tip")
+    unit = env.plant.base.scaling.deflection_unit
+    x = c_w * (2.0 * env.failure_limit / unit) / (c_w @ c_w)  # tip deflection = 2 x limit
+    observations, outs = [], []
+    for k in (0, 7, 250):  # the same state and last action (0) at different times
+        env.reset(seed=0, options={"events": []})
+        for _ in range(k):
+            env.step(np.zeros(1, np.float32))
+        env.state = x
+        observations.append(env._observe(k)[0])
+        outs.append(env.step(np.array([0.5], np.float32)))
+    assert all(np.array_equal(o, observations[0]) for o in observations)
+    assert all(o[2] and o[4]["failure"] == "tip_deflection" for o in outs)
+    rewards = [o[1] for o in outs]
+    if penalty_mode == "episode":
+        assert rewards[0] == rewards[1] == rewards[2]
+    else:  # v0: the penalty depends on the unobserved time
+        assert rewards[0] < rewards[1] < rewards[2]
+
+
+@pytest.mark.filterwarnings("ignore:.*out of date")
+def test_v0_stays_makeable_with_the_remaining_steps_penalty():
+    env = gym.make("wing_env/GustAlleviation-v0")
+    assert env.spec.max_episode_steps == 500 and env.spec.version == 0
+    assert env.unwrapped.scenario.failure.penalty_mode == "remaining"
+    env.reset(seed=0, options={"events": [SharpEdgedGust(0.0, 60.0, None)]})
+    u = env.unwrapped
+    while True:
+        x = u.state
+        Q = u.cost_matrices()[0]
+        _, r, term, trunc, info = env.step(np.zeros(1, np.float32))
+        if term or trunc:
+            break
+    assert term
+    k = round(info["time"] / u.dt)
+    per_step = (
+        u.failure_limit / (2 * u.config.wing.semichord * u.references.outputs["w_hat_tip"])
+    ) ** 2
+    assert r == pytest.approx(-(x @ Q @ x) - (u.n_steps - k) * per_step, rel=1e-10)
+    with pytest.raises(ValueError, match="penalty_mode"):
+        make("gust", penalty_mode="remainder")
 
 
 def test_non_finite_state_terminates_without_warnings():

@@ -6,7 +6,7 @@ import pytest
 
 import wing_env  # noqa: F401
 
-ENV_ID = "wing_env/GustAlleviation-v0"
+ENV_ID = "wing_env/GustAlleviation-v1"
 
 
 def test_gymnasium_vector_env_autoresets():

@@ -25,7 +25,7 @@ from wing_env.envs.vector import (
     variates_per_episode,
 )
 
-ENV_ID = "wing_env/GustAlleviation-v0"
+ENV_ID = "wing_env/GustAlleviation-v1"
 SHORT = "duration=0.04"  # 40-step episodes: several autoresets in a short test
 STRONG = "events.gust.velocity=[30.0, 60.0]"  # most episodes fail (termination + penalty)
 NEXT, SAME, DISABLED = AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED

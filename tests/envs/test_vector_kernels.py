@@ -50,7 +50,7 @@ def _run_outputs(Zs, Zr, code, row, scale, step, reward, k, ended, restart, pena
     n = outputs(
         Zs, Zr, code, row, scale, np.float32(10.0), obs, W, np.array([3]), info, 0, 1, 4, 2,
         Zs.dtype.type(-2.0), Zs.dtype.type(-3.0), cost, step, reward, k, 5, ended, restart,
-        Zs.dtype.type(1.0), penalty, 8, rewards, failed, trunc, failure, time, 0.5,
+        Zs.dtype.type(1.0), penalty, 8, True, rewards, failed, trunc, failure, time, 0.5,
     )  # fmt: skip
     return obs, info, cost, rewards, failed, trunc, failure, time, n
 

@@ -43,7 +43,7 @@ __all__ = ["format_speed_report", "run_speed_benchmark"]
 
 log = logging.getLogger(__name__)
 
-ENV_ID = "wing_env/GustAlleviation-v0"
+ENV_ID = "wing_env/GustAlleviation-v1"
 SYNC_COPIES = 16
 TABLE4 = ([45, 75], [5, 6, 7], ["WR+TS", "WR+NTS", "FW+TS"])
 #: (name, physical_info, scenario overrides) of the vector-env workloads.

@@ -58,6 +58,8 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 OBS_MODES = ("sensors", "full")
+#: ``failure.penalty_mode`` values: v1 ``episode`` (the default), v0 ``remaining``.
+PENALTY_MODES = ("episode", "remaining")
 RENDER_MODES = ("rgb_array",)
 RESET_OPTIONS = ("events", "mach", "state")
 #: Sensor channels: (plant output, observation name).
@@ -599,6 +601,9 @@ class BatchSpec:
         Reward weights (see the env's reward).
     sample_gust, sample_boom : bool
         Whether the scenario draws sharp-edged gusts / N-waves.
+    penalty_remaining : bool
+        Failure penalty per remaining step (v0, ``failure.penalty_mode: remaining``) instead
+        of the constant ``n_steps`` steps (v1).
     """
 
     tables: tuple[Any, ...]
@@ -610,6 +615,7 @@ class BatchSpec:
     r_u: float
     sample_gust: bool
     sample_boom: bool
+    penalty_remaining: bool
 
 
 class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -687,9 +693,23 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     deflection first exceeds the failure limit, the deterministic fallback for unstable
     plants). ``env.unwrapped.cost_matrices()`` returns (Q, R, N), so
     ``control.dlqr(plant.Phi, plant.Gamma_u, Q, R, N)`` solves exactly the reward's problem.
-    On a failure step the remaining steps are charged at the cost of the limit deflection,
-    (n_steps - k - 1) q_w (limit / 2b w_ref)^2 (``failure.penalty``), so failing never pays.
     Default weights q_w = q_phi = 1, r_u = 0.1.
+
+    A failure step (episode end 1 or 2 below) is charged, on top of r_k, the cost of a whole
+    episode at the limit deflection (``failure.penalty_mode: episode``, the v1 default):
+
+        P = n_steps q_w (limit / (2b w_ref))^2,
+
+    a constant of the scenario, wing and Mach number, so the reward is a function of the
+    state, the action and the next state only (Markov; with ``obs_mode="full"`` equal
+    observations and actions give equal rewards at any time k). Failing still never pays:
+    surviving the rest of the episode even at the limit deflection costs at most P. The
+    alternative, time-to-go in the observation, would make the observation depend on the
+    episode length and the policy on the clock, for a penalty whose size an agent cannot
+    influence after the fact. ``cost_matrices()`` is the quadratic part (the LQR problem); P
+    is paid only on termination. ``failure.penalty: false`` drops P. v0 (``penalty_mode:
+    remaining``) charged the steps left instead, (n_steps - k - 1) q_w (limit / 2b w_ref)^2,
+    which depends on the unobserved time k.
 
     ## Starting State
 
@@ -703,7 +723,11 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     1. Termination: |tip deflection| > ``failure.tip_deflection`` (default half the semispan,
        1.14 m), ``info["failure"] = "tip_deflection"``.
     2. Termination: a non-finite state, ``info["failure"] = "non_finite"``.
-    3. Truncation: the episode's physical length ``duration`` (default 0.5 s = 500 steps).
+    3. Truncation: the episode's physical length ``duration`` (default 0.5 s = 500 steps):
+       ``truncated`` is True at step duration / dt. v1 registers no ``max_episode_steps``:
+       the env truncates itself, so ``gymnasium.make(ID, duration=1.0)`` or ``dt=5e-4`` give
+       episodes of duration / dt steps (a ``max_episode_steps`` passed to ``make`` may cut
+       them shorter). v0 keeps its registered limit of 500 steps.
 
     Stepping an ended episode raises until ``reset``.
 
@@ -720,7 +744,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     ```python
     >>> import gymnasium as gym
     >>> import wing_env
-    >>> env = gym.make("wing_env/GustAlleviation-v0", scenario="gust", obs_mode="sensors")
+    >>> env = gym.make("wing_env/GustAlleviation-v1", scenario="gust", obs_mode="sensors")
     >>> obs, info = env.reset(seed=0)
     >>> obs.shape
     (7,)
@@ -738,16 +762,24 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     | `overrides`   | sequence of str              | ()          | scenario `dotted.key=value`   |
     | `dt`          | float or None                | scenario    | control interval [s]          |
     | `duration`    | float or None                | scenario    | episode length [s]            |
+    | `penalty_mode`| str or None                  | scenario    | `"episode"` (v1) or           |
+    |               |                              |             | `"remaining"` (v0)            |
 
     ``reset(options=...)`` accepts ``events`` (a sequence of SharpEdgedGust / NWave /
     Turbulence replacing the random schedule), ``mach`` (a grid value) and ``state`` (an
-    initial state of the augmented plant). The registered ``max_episode_steps`` is 500 (the
-    default 0.5 s at 1 ms); pass ``max_episode_steps`` to ``gymnasium.make`` for other lengths.
+    initial state of the augmented plant).
 
     ## Version History
 
+    * v1: The failure penalty is the constant cost of a whole episode at the limit deflection
+      (Markov reward) instead of the remaining steps; no registered ``max_episode_steps``
+      (episodes last duration / dt steps); ``step`` accepts lists, Python numbers and 0-d
+      or (1,) arrays of any real dtype; ``physical_info=False`` (lean info); the env copies
+      and pickles; ``render_fps`` = 1 / dt.
     * v0: Initial version (sharp-edged gusts, N-waves, Dryden/von Karman turbulence; moment
-      or flap actuator with lag and rate limit; sensors/full observations).
+      or flap actuator with lag and rate limit; sensors/full observations). Still makeable:
+      ``gymnasium.make("wing_env/GustAlleviation-v0")`` is the same class with
+      ``penalty_mode="remaining"`` and ``max_episode_steps=500``.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
@@ -762,10 +794,13 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         overrides: Sequence[str] = (),
         dt: float | None = None,
         duration: float | None = None,
+        penalty_mode: str | None = None,
         **unknown: Any,
     ) -> None:
         if unknown:
-            allowed = "scenario, config, obs_mode, render_mode, overrides, dt, duration"
+            allowed = (
+                "scenario, config, obs_mode, render_mode, overrides, dt, duration, penalty_mode"
+            )
             raise TypeError(
                 f"GustAlleviationEnv: unknown option(s) {', '.join(map(repr, unknown))}; "
                 f"allowed: {allowed}"
@@ -783,6 +818,12 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
             extra.append(f"dt={float(dt)!r}")
         if duration is not None:
             extra.append(f"duration={float(duration)!r}")
+        if penalty_mode is not None:
+            if penalty_mode not in PENALTY_MODES:
+                raise ValueError(
+                    f"penalty_mode = {penalty_mode!r}: allowed {', '.join(PENALTY_MODES)} or None"
+                )
+            extra.append(f"failure.penalty_mode={penalty_mode}")
         sc = load_scenario(scenario, tuple(extra))
         if isinstance(config, WingConfig):
             cfg = config
@@ -854,6 +895,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         )
         rw = sc.reward
         self._q_w, self._q_phi, self._r_u = rw.q_w, rw.q_phi, rw.r_u
+        self._remaining = sc.failure.penalty_mode == "remaining"
         self._sample_gust = sc.events.gust.count[1] > 0
         self._sample_boom = sc.events.boom.count[1] > 0
         self._figure = None
@@ -919,6 +961,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
             r_u=self._r_u,
             sample_gust=self._sample_gust,
             sample_boom=self._sample_boom,
+            penalty_remaining=self._remaining,
         )
 
     @property
@@ -1216,7 +1259,10 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
             failure = "tip_deflection" if (s - s == 0.0 and td - td == 0.0) else "non_finite"
             terminated = True
             self._stop = k
-            reward -= tab.penalty * (self._n_steps - k)
+            if self._remaining:  # v0: the steps left, at the limit deflection
+                reward -= tab.penalty * (self._n_steps - k)
+            else:  # v1: a whole episode at the limit deflection (a constant)
+                reward -= tab.penalty * self._n_steps
             obs = self._clip(y[:n_obs])
         if k >= self._next_k:
             self._advance(k)

@@ -225,8 +225,11 @@ class FailureConfig(_Block):
     tip_deflection: float | None = Field(
         None, gt=0.0, le=1e3, description="limit on |w_tip| [m]; null = half the semispan"
     )
-    penalty: bool = Field(
-        True, description="charge the remaining steps at the cost of the limit deflection"
+    penalty: bool = Field(True, description="charge a failure step (see penalty_mode)")
+    penalty_mode: Literal["episode", "remaining"] = Field(
+        "episode",
+        description="episode: a whole episode at the limit deflection (v1, Markov); "
+        "remaining: the steps left at the limit deflection (v0)",
     )
 
 

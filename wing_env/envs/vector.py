@@ -550,7 +550,8 @@ class GustAlleviationVectorEnv(VectorEnv):
     | Parameter           | Type                     | Default       | Description              |
     |---------------------|--------------------------|---------------|--------------------------|
     | `num_envs`          | int                      | required      | N >= 1                   |
-    | `scenario`, `config`, `obs_mode`, `overrides`, `dt`, `duration` | as the single env | | |
+    | `scenario`, `config`, `obs_mode`, `overrides`, `dt`, `duration`, | as the single env | | |
+    | `penalty_mode`      |                          |               |                          |
     | `dtype`             | "float64" or "float32"   | "float64"     | arithmetic of the batch  |
     | `threads`           | int or None              | 1             | BLAS threads in step/reset|
     | `autoreset_mode`    | AutoresetMode or str     | NEXT_STEP     | see above                |
@@ -595,6 +596,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         overrides: Sequence[str] = (),
         dt: float | None = None,
         duration: float | None = None,
+        penalty_mode: str | None = None,
         dtype: Literal["float64", "float32"] = "float64",
         threads: int | None = 1,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
@@ -629,7 +631,13 @@ class GustAlleviationVectorEnv(VectorEnv):
             if max_episode_steps < 1:
                 raise ValueError(f"max_episode_steps = {max_episode_steps}: expected >= 1")
         tpl = GustAlleviationEnv(
-            scenario, config, obs_mode=obs_mode, overrides=overrides, dt=dt, duration=duration
+            scenario,
+            config,
+            obs_mode=obs_mode,
+            overrides=overrides,
+            dt=dt,
+            duration=duration,
+            penalty_mode=penalty_mode,
         )
         T = tpl.n_steps
         self.num_envs = N = int(num_envs)
@@ -656,6 +664,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._limit = float(spec.failure_limit)
         self._max_change = spec.max_change
         self._q_w, self._q_phi, self._r_u = spec.q_w, spec.q_phi, spec.r_u
+        self._remaining = bool(spec.penalty_remaining)
         # the per-env arithmetic of a step runs in the env's dtype (float64: as the single env)
         self._neg_r_u = self.dtype.type(-self._r_u)
         self._neg_q_w = self.dtype.type(-self._q_w)
@@ -1257,7 +1266,8 @@ class GustAlleviationVectorEnv(VectorEnv):
             self._info_cols, values, o["cw"], o["cp"], o["sum"], o["tip_deflection"],
             self._neg_q_w, self._neg_q_phi, self._cost, step, reward, self._k, self.horizon,
             self._ended, restart, self._td_limit,
-            self._penalty if self._multi else self._penalty_t, self._n_steps, rewards,
+            self._penalty if self._multi else self._penalty_t, self._n_steps, self._remaining,
+            rewards,
             failed, trunc, failure, time, self.scenario.dt,
         )  # fmt: skip
         info: dict[str, Any] = {}

@@ -170,7 +170,7 @@ def activate(
 def outputs(
     Zs, Zr, code, row, scale, bound, obs, W, info_cols, info, j_cw, j_cp, j_sum, j_td,
     neg_q_w, neg_q_phi, cost, step, reward, k, horizon, ended, restart, limit, penalty,
-    n_steps, rewards, failed, trunc, failure, time, dt,
+    n_steps, remaining, rewards, failed, trunc, failure, time, dt,
 ):  # pragma: no cover - compiled  # fmt: skip
     """Observations, info values, next state cost and (``step``) rewards and episode ends.
 
@@ -179,9 +179,10 @@ def outputs(
     ``cost = -q_w cw cw + -q_phi cp cp``. With ``step``: ``failed = |td| > limit or the output
     sum is not finite`` (``failure`` code 1, 2 if td or the sum is not finite), ``trunc = k
     >= horizon``, both False for restarted envs (``restart and ended``); ``rewards`` (float64)
-    = ``reward`` minus the failure penalty ``penalty (n_steps - k)`` (rounded to the env's
-    dtype, as the NumPy in-place update). ``failure`` is written only if an env failed.
-    ``W`` (n_obs + 4, N) is scratch. ``time`` (N or 0,) float64: k dt [s].
+    = ``reward`` minus the failure penalty: ``penalty (n_steps - k)`` with ``remaining``
+    (v0), else ``penalty n_steps`` (v1), rounded to the env's dtype as the NumPy in-place
+    update. ``failure`` is written only if an env failed. ``W`` (n_obs + 4, N) is scratch.
+    ``time`` (N or 0,) float64: k dt [s].
     Returns (number failed, number ended).
     """
     N, n_obs = obs.shape
@@ -237,7 +238,8 @@ def outputs(
             failure[i] = 0
             if failed[i]:
                 p = penalty[i] if per_env else penalty[0]
-                reward[i] = np.float64(reward[i]) - p * (n_steps - k[i])  # rounded to dtype
+                left = n_steps - k[i] if remaining else n_steps
+                reward[i] = np.float64(reward[i]) - p * left  # rounded to dtype
                 failure[i] = 1 if np.isfinite(td[i]) and np.isfinite(total[i]) else 2
     for i in range(N):
         rewards[i] = reward[i]
