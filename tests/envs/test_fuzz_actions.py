@@ -26,17 +26,32 @@ actions = st.one_of(
 _ENV = GustAlleviationEnv("mixed")
 
 
+def _accepted(action):
+    """What the single env's step accepts: a real number, or 1 of them in a list/array."""
+    if isinstance(action, (bool, np.bool_, str)) or action is None:
+        return False
+    if isinstance(action, np.ndarray):
+        if action.dtype.kind not in "iuf" or action.shape not in ((1,), ()):
+            return False
+        values = action.ravel().tolist()
+    elif isinstance(action, list):
+        if len(action) != 1:
+            return False
+        values = action
+    else:
+        values = [action]
+    try:
+        return all(np.isfinite(float(v)) for v in values)
+    except OverflowError:
+        return False
+
+
 def _check(action):
     env = _ENV
     env.reset(seed=0)
     env.step(np.array([0.3], dtype=np.float32))
     before = env.state.copy()
-    valid = (
-        isinstance(action, np.ndarray)
-        and action.shape == (1,)
-        and action.dtype.kind == "f"
-        and np.all(np.isfinite(action))
-    )
+    valid = _accepted(action)
     if valid:
         obs, reward, terminated, truncated, info = env.step(action)
         assert np.all(np.isfinite(obs)) and np.isfinite(reward)

@@ -332,10 +332,9 @@ def test_saturation_always():
         (np.array([-np.inf]), ValueError),
         (np.zeros(2, np.float32), ValueError),
         (np.zeros((1, 1), np.float32), ValueError),
-        (np.float32(0.1), TypeError),
-        ([0.1], TypeError),
-        (0.1, TypeError),
-        (np.array([1], np.int64), TypeError),
+        (np.array(["a"]), TypeError),
+        ([0.1, 0.2], ValueError),
+        ("0.1", TypeError),
         (np.array([True]), TypeError),
     ],
 )
@@ -568,3 +567,178 @@ def test_render_rgb_array():
     assert f0.dtype == np.uint8 and f0.ndim == 3 and f0.shape[2] == 3
     assert f0.shape == f1.shape and not np.array_equal(f0, f1)
     env.close()
+
+
+# --- copy, pickle, time limit, action forms, lean info -----------------------------------------
+
+import copy  # noqa: E402
+import pickle  # noqa: E402
+
+from gymnasium.utils.env_checker import data_equivalence  # noqa: E402
+
+COPY_OVERRIDES = ("duration=0.05", "observation.noise_std=0.05")
+
+
+def _trajectory(env, steps, seed=None, action_seed=1):
+    """Everything the env returns over ``steps`` steps (resets with seed None after an end)."""
+    rng = np.random.default_rng(action_seed)
+    out = []
+    if seed is not None:
+        out.append(env.reset(seed=seed))
+    for _ in range(steps):
+        obs, r, term, trunc, info = env.step(rng.uniform(-1.2, 1.2, 1).astype(np.float32))
+        out.append((obs, r, term, trunc, info))
+        if term or trunc:
+            out.append(env.reset())
+    return out
+
+
+def _pickled(env):
+    return pickle.loads(pickle.dumps(env))
+
+
+@pytest.mark.parametrize("clone", [copy.deepcopy, _pickled], ids=["deepcopy", "pickle"])
+@pytest.mark.parametrize("scenario", ["mixed", "mach-random"])
+def test_copy_and_pickle_give_bit_identical_trajectories(clone, scenario):
+    def fresh():
+        return gym.make(ENV_ID, scenario=scenario, overrides=COPY_OVERRIDES)
+
+    # before reset
+    env = fresh()
+    twin = clone(env)
+    assert data_equivalence(_trajectory(twin, 120, seed=5), _trajectory(env, 120, seed=5))
+    # after reset, and mid-episode (also after an episode end)
+    for warm in (0, 23, 80):
+        env = fresh()
+        env.reset(seed=9)
+        _trajectory(env, warm, action_seed=2)
+        twin = clone(env)
+        a, b = _trajectory(twin, 120), _trajectory(env, 120)
+        assert data_equivalence(a, b)
+        assert np.array_equal(twin.unwrapped.state, env.unwrapped.state)
+    # the copy is independent of the original
+    env = fresh()
+    env.reset(seed=1)
+    twin = clone(env)
+    x = twin.unwrapped.state
+    for _ in range(5):
+        env.step(np.ones(1, np.float32))
+    assert np.array_equal(twin.unwrapped.state, x) and not np.array_equal(env.unwrapped.state, x)
+
+
+def test_copy_of_a_rendering_env_renders():
+    env = make("gust", render_mode="rgb_array")
+    env.reset(seed=0)
+    f0 = env.render()
+    twin = pickle.loads(pickle.dumps(env))
+    assert np.array_equal(twin.render(), f0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "steps"), [({"duration": 1.0}, 1000), ({"dt": 5e-4}, 1000), ({}, 500)]
+)
+def test_time_limit_follows_the_scenario(kwargs, steps):
+    env = gym.make(ENV_ID, overrides=("events.gust.velocity=[1.0, 2.0]",), **kwargs)
+    env.reset(seed=0)
+    n = 0
+    while True:
+        _, _, term, trunc, _ = env.step(np.zeros(1, np.float32))
+        n += 1
+        if term or trunc:
+            break
+    assert trunc and not term and n == steps == env.unwrapped.n_steps
+
+
+@pytest.mark.parametrize(
+    "action",
+    [
+        [0.25],
+        0.25,
+        np.float64(0.25),
+        np.array(0.25),
+        np.array([0.25], np.float64),
+        np.array([0.25], np.float16),
+        np.array([0.25], np.longdouble),
+    ],
+)
+def test_step_accepts_the_usual_action_forms(action):
+    ref, env = make("mixed"), make("mixed")
+    ref.reset(seed=0)
+    env.reset(seed=0)
+    want = ref.step(np.array([0.25], np.float32))
+    got = env.step(action)
+    assert got[1] == want[1] and np.array_equal(got[0], want[0])
+    assert got[4]["action_applied"] == want[4]["action_applied"]
+
+
+@pytest.mark.parametrize("action", [[1], 1, np.array([1], np.int64), np.array(-3, np.int8)])
+def test_step_accepts_integer_actions(action):
+    env = make("gust")
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(action)
+    assert info["action_applied"] == float(np.clip(np.asarray(action).ravel()[0], -1, 1))
+
+
+@pytest.mark.parametrize(
+    ("action", "error", "match"),
+    [
+        ([0.1, 0.2], ValueError, "shape"),
+        (np.zeros((1, 1)), ValueError, "shape"),
+        ("0.5", TypeError, "real numbers"),
+        (None, TypeError, "action"),
+        (True, TypeError, "bool"),
+        (np.array([True]), TypeError, "real numbers"),
+        (np.array([1 + 1j]), TypeError, "real numbers"),
+        ([float("nan")], ValueError, "finite"),
+        (10**400, ValueError, "finite"),
+        ({"a": 1}, TypeError, "action"),
+    ],
+)
+def test_bad_action_forms_are_one_line_errors(action, error, match):
+    env = make("gust")
+    env.reset(seed=0)
+    before = env.state
+    with pytest.raises(error, match=match) as exc:
+        env.step(action)
+    assert "\n" not in str(exc.value) and "action" in str(exc.value)
+    assert np.array_equal(env.state, before)
+
+
+def test_lean_info_is_empty_and_changes_nothing_else():
+    full = make("mixed")
+    lean = make("mixed", physical_info=False)
+    a, b = _trajectory(full, 80, seed=3), _trajectory(lean, 80, seed=3)
+    for x, y in zip(a, b):
+        if len(x) == 2:  # a reset
+            assert np.array_equal(x[0], y[0]) and set(y[1]) == {"mach", "schedule"}
+        else:
+            assert data_equivalence(x[:4], y[:4]) and y[4] == {}
+    with pytest.raises(TypeError, match="physical_info"):
+        make("gust", physical_info="no")
+
+
+def test_render_fps_is_one_frame_per_step():
+    assert make("gust").metadata["render_fps"] == pytest.approx(1000.0)
+    env = gym.make(ENV_ID, dt=5e-4, render_mode="rgb_array")
+    assert env.metadata["render_fps"] == pytest.approx(2000.0)
+    assert GustAlleviationEnv.metadata["render_fps"] == pytest.approx(1000.0)
+
+
+def test_record_video_writes_a_video(tmp_path):
+    pytest.importorskip("moviepy")
+    from gymnasium.wrappers import RecordVideo
+
+    env = gym.make(ENV_ID, render_mode="rgb_array", duration=0.02)
+    folder = tmp_path / "videos"
+    env = RecordVideo(env, str(folder), episode_trigger=lambda i: True, disable_logger=True)
+    env.reset(seed=0)
+    frames = 1
+    while True:
+        _, _, term, trunc, _ = env.step(np.zeros(1, np.float32))
+        frames += 1
+        if term or trunc:
+            break
+    env.close()
+    videos = list(folder.glob("*.mp4"))
+    assert len(videos) == 1 and videos[0].stat().st_size > 0
+    assert frames == 21

@@ -496,3 +496,48 @@ def test_bench_speed_script_help():
         [sys.executable, str(script), "--help"], capture_output=True, text=True, check=True
     )
     assert "--num-envs" in out.stdout and "--json" in out.stdout
+
+
+# --- copy, pickle, time limit -------------------------------------------------------------------
+
+import copy  # noqa: E402
+import pickle  # noqa: E402
+
+
+def _vec_trajectory(envs, steps, seed=None):
+    rng = np.random.default_rng(4)
+    out = [envs.reset(seed=seed)] if seed is not None else []
+    for _ in range(steps):
+        out.append(envs.step(rng.uniform(-1.2, 1.2, (envs.num_envs, 1)).astype(np.float32)))
+    return out
+
+
+@pytest.mark.parametrize("clone", [copy.deepcopy, lambda e: pickle.loads(pickle.dumps(e))])
+@pytest.mark.parametrize(("scenario", "dtype"), [("mixed", "float64"), ("mach-random", "float32")])
+def test_vector_copy_and_pickle_give_bit_identical_trajectories(clone, scenario, dtype):
+    def fresh():
+        return gym.make_vec(
+            ENV_ID,
+            num_envs=3,
+            vectorization_mode="vector_entry_point",
+            scenario=scenario,
+            overrides=["duration=0.03", STRONG],
+            dtype=dtype,
+        )
+
+    envs = fresh()
+    twin = clone(envs)  # before reset
+    assert data_equivalence(_vec_trajectory(twin, 70, seed=2), _vec_trajectory(envs, 70, seed=2))
+    for warm in (0, 17, 45):  # after reset, mid-episode, after autoresets
+        envs = fresh()
+        envs.reset(seed=6)
+        _vec_trajectory(envs, warm)
+        twin = clone(envs)
+        assert data_equivalence(_vec_trajectory(twin, 70), _vec_trajectory(envs, 70))
+        assert np.array_equal(twin.states, envs.states)
+
+
+@pytest.mark.parametrize(("kwargs", "steps"), [({"duration": 1.0}, 1000), ({"dt": 5e-4}, 1000)])
+def test_make_vec_time_limit_follows_the_scenario(kwargs, steps):
+    envs = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+    assert envs.horizon == steps == envs.n_steps

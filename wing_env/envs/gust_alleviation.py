@@ -332,6 +332,12 @@ def env_plant(
     )
 
 
+def _short(value: Any, limit: int = 60) -> str:
+    """One-line repr of a value, cut to ``limit`` characters."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _readonly(a: np.ndarray) -> np.ndarray:
     a.flags.writeable = False
     return a
@@ -571,12 +577,28 @@ class _Buffer:
     """The episode's rows z_k = [x_k, a_k, d_k, 1, noise_k], k = 0..n_steps, and views."""
 
     def __init__(self, n_steps: int, table: _Table) -> None:
-        self.Z = np.zeros((n_steps + 1, table.width))
-        self.Z[:, table.ione] = 1.0
-        self.rows = list(self.Z)
-        self.xs = [r[: table.n] for r in self.rows]
-        self.gust_written = False
-        self.blast_written = False
+        Z = np.zeros((n_steps + 1, table.width))
+        Z[:, table.ione] = 1.0
+        self._setup(Z, table.n, False, False)
+
+    def _setup(self, Z: np.ndarray, n: int, gust_written: bool, blast_written: bool) -> None:
+        self.Z = Z
+        self.n = n
+        self.rows = list(Z)  # views of Z (rebuilt on copy and unpickling)
+        self.xs = [r[:n] for r in self.rows]
+        self.gust_written = gust_written
+        self.blast_written = blast_written
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {
+            "Z": self.Z,
+            "n": self.n,
+            "gust_written": self.gust_written,
+            "blast_written": self.blast_written,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self._setup(np.array(state["Z"]), state["n"], state["gust_written"], state["blast_written"])
 
 
 # --- the environment ------------------------------------------------------------------------
@@ -652,8 +674,9 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     moment of the flap (default 20 % chord, +-10 deg) about mid-chord (``docs/env.md``): 6192
     N m/m at the default wing and M_n = 2.5 (q = 443 kPa). A positive action moves the trailing
     edge up; with ``actuator.model: flap`` it also adds the flap's lift -a (4 q / B) c_f
-    delta_max (20.4 kN/m at full deflection). Float64 arrays are accepted; a NaN/inf action, a
-    shape other than (1,) or a non-float dtype raises and leaves the state untouched.
+    delta_max (20.4 kN/m at full deflection). ``step`` also takes a list of one number, a
+    Python number or a 0-d array, of any real dtype; a NaN/inf action, another shape, a bool
+    or a non-numeric value raises a one-line error and leaves the state untouched.
 
     ## Observation Space
 
@@ -737,7 +760,10 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     ``tip_twist`` [rad], ``root_bending_moment`` [N m], ``root_torque`` [N m],
     ``control_moment`` [N m/m], ``action_applied`` [-], ``gust_velocity`` [m/s] (sharp-edged
     plus turbulence), ``blast_load`` [N/m], ``events`` (the active events), ``failure``. The
-    reset info adds ``mach`` and ``schedule``.
+    reset info adds ``mach`` and ``schedule``. With ``physical_info=False`` (lean info, the
+    vector env's option of the same name) the step info is an empty dict and the reset info
+    holds only ``mach`` and ``schedule``: wrappers that copy the info every step (SB3's
+    ``DummyVecEnv`` deep-copies it) then cost no more than for CartPole.
 
     ## Arguments
 
@@ -764,6 +790,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     | `duration`    | float or None                | scenario    | episode length [s]            |
     | `penalty_mode`| str or None                  | scenario    | `"episode"` (v1) or           |
     |               |                              |             | `"remaining"` (v0)            |
+    | `physical_info`| bool                        | True        | the physical step info        |
 
     ``reset(options=...)`` accepts ``events`` (a sequence of SharpEdgedGust / NWave /
     Turbulence replacing the random schedule), ``mach`` (a grid value) and ``state`` (an
@@ -782,7 +809,9 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
       ``penalty_mode="remaining"`` and ``max_episode_steps=500``.
     """
 
-    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
+    #: ``render_fps`` is 1 / dt of the instance (one frame per step, real time; 1000 at the
+    #: default dt = 1 ms): set per env in ``__init__``.
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 1000.0}
 
     def __init__(
         self,
@@ -795,11 +824,13 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         dt: float | None = None,
         duration: float | None = None,
         penalty_mode: str | None = None,
+        physical_info: bool = True,
         **unknown: Any,
     ) -> None:
         if unknown:
             allowed = (
-                "scenario, config, obs_mode, render_mode, overrides, dt, duration, penalty_mode"
+                "scenario, config, obs_mode, render_mode, overrides, dt, duration, "
+                "penalty_mode, physical_info"
             )
             raise TypeError(
                 f"GustAlleviationEnv: unknown option(s) {', '.join(map(repr, unknown))}; "
@@ -841,6 +872,10 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         self.config = cfg
         self.obs_mode = obs_mode
         self.render_mode = render_mode
+        self.metadata = {**type(self).metadata, "render_fps": 1.0 / sc.dt}
+        if not isinstance(physical_info, (bool, np.bool_)):
+            raise TypeError(f"physical_info = {physical_info!r}: expected True or False")
+        self.physical_info = bool(physical_info)
         self._n_steps = sc.n_steps
         if sc.mach is None:
             grid: tuple[float, ...] = (float(cfg.flight.mach_normal),)
@@ -1017,18 +1052,36 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     # -- episode ------------------------------------------------------------------------------
 
-    def _select(self, index: int) -> None:
-        tab = self._tables[index]
-        self._tab = tab
-        buf = self._buffers.get(tab.width)
-        if buf is None:
-            buf = self._buffers[tab.width] = _Buffer(self._n_steps, tab)
+    # -- copy and pickle: the row views are rebuilt, not copied --------------------------------
+
+    _DERIVED = ("_buf", "_Z", "_rows", "_xs", "_M", "_Y")
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = {k: v for k, v in self.__dict__.items() if k not in self._DERIVED}
+        state["_figure"] = None  # redrawn on the next render()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._alias(self._buffers[self._tab.width])
+
+    def _alias(self, buf: _Buffer) -> None:
+        """Point the step's shortcuts at the buffer of the selected table."""
+        tab = self._tab
         self._buf = buf
         self._Z = buf.Z
         self._rows = buf.rows
         self._xs = buf.xs
         self._M = tab.M
         self._Y = tab.Y
+
+    def _select(self, index: int) -> None:
+        tab = self._tables[index]
+        self._tab = tab
+        buf = self._buffers.get(tab.width)
+        if buf is None:
+            buf = self._buffers[tab.width] = _Buffer(self._n_steps, tab)
+        self._alias(buf)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -1133,6 +1186,8 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         self._stop = n_steps
         self._u = 0.0
         obs, info = self._observe(0)
+        if not self.physical_info:
+            info = {}
         info["mach"] = plant.mach
         info["schedule"] = schedule
         return obs, info
@@ -1186,36 +1241,58 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         b = self._bound
         return np.clip(np.nan_to_num(y, nan=0.0, posinf=b, neginf=-b), -b, b).astype(np.float32)
 
-    def _action_error(self, action: Any) -> Exception:
-        if not isinstance(action, np.ndarray):
-            return TypeError(
-                f"action must be a numpy array of shape (1,) and float dtype, got "
-                f"{type(action).__name__} {action!r}"
-            )
-        if action.shape != (1,):
-            return ValueError(f"action must have shape (1,), got {action.shape}")
-        if action.dtype.kind != "f":
-            return TypeError(f"action must have a float dtype (float32), got {action.dtype}")
-        return ValueError(f"action must be finite, got {action!r}")
+    @staticmethod
+    def _command(action: Any) -> float:
+        """The flap command of any accepted action form (see ``step``), or a one-line error."""
+        if isinstance(action, (bool, np.bool_)):
+            raise TypeError(f"action = {action!r}: expected a real number, not a bool")
+        if isinstance(action, (int, float, np.integer, np.floating)):
+            value = action
+        else:
+            try:
+                arr = np.asarray(action)
+            except (TypeError, ValueError):
+                raise TypeError(
+                    f"action = {_short(action)}: expected a number, a list of 1 number or an "
+                    "array of shape (1,) or ()"
+                ) from None
+            if arr.dtype.kind not in "iuf":
+                raise TypeError(
+                    f"action = {_short(action)}: expected real numbers (int or float dtype), "
+                    f"got dtype {arr.dtype}"
+                )
+            if arr.shape not in ((1,), ()):
+                raise ValueError(f"action: expected shape (1,) or (), got shape {arr.shape}")
+            value = arr.reshape(-1)[0]
+        try:
+            a = float(value)
+        except OverflowError:
+            a = math.inf
+        if not math.isfinite(a):
+            raise ValueError(f"action = {_short(action)}: must be finite (allowed [-1, 1])")
+        return a
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply the flap command for one interval dt and advance the plant exactly.
 
         Parameters
         ----------
-        action : ndarray (1,), float32
-            Flap command in [-1, 1] (saturated outside).
+        action : ndarray (1,) or (), list of one number, or a number
+            Flap command in [-1, 1] (saturated outside); any real dtype (float32 (1,) is the
+            fast path). A bool, a non-numeric value, another shape or a NaN/inf raises a
+            one-line TypeError/ValueError and leaves the state untouched.
 
         Returns
         -------
         observation, reward, terminated, truncated, info
             See the class docstring.
         """
-        if type(action) is not np.ndarray or action.shape != (1,) or action.dtype.kind != "f":
-            raise self._action_error(action)
-        a = float(action[0])
-        if a - a != 0.0:
-            raise self._action_error(action)
+        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
+            a = float(action[0])  # the fast path (float32 (1,) arrays from a policy)
+            if a - a != 0.0:
+                a = self._command(action)  # raises
+        else:
+            a = self._command(action)
         k = self._k
         if k >= self._stop:
             raise RuntimeError(
@@ -1266,6 +1343,8 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
             obs = self._clip(y[:n_obs])
         if k >= self._next_k:
             self._advance(k)
+        if not self.physical_info:  # lean: a fresh empty dict (wrappers may add keys)
+            return obs, reward, terminated, k == self._n_steps, {}
         info = {
             "time": k * self.scenario.dt,
             "tip_deflection": td,

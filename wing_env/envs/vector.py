@@ -11,6 +11,7 @@ from that sub-env's own generator exactly as the single env draws them, so sub-e
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -769,6 +770,17 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._ended = np.zeros(N, dtype=bool)  # ended in the last step (autoreset / disabled)
         self._any_ended = False
         self._started = False
+
+    # -- copy and pickle --------------------------------------------------------------------
+
+    def __getstate__(self) -> dict[str, Any]:
+        """State without the BLAS controllers (ctypes handles) and the flat view of the data."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_threads", "_Dflat")}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._threads = _BlasThreads(self.threads)
+        self._Dflat = self._D.reshape(self._D.shape[0], math.prod(self._D.shape[1:]))
 
     # -- properties -------------------------------------------------------------------------
 
