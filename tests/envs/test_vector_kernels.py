@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wing_env.envs.vector import _padded_width
+from wing_env.envs.vector_plan import padded_width as _padded_width
 from wing_env.envs.vector_kernels import clip_actions, ended_ids, outputs
 
 

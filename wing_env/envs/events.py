@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from scipy.linalg import expm, solve_discrete_lyapunov
@@ -29,7 +30,10 @@ from scipy.linalg import expm, solve_discrete_lyapunov
 from wing_env.envs.scenario import EventsConfig, TurbulenceSpectrum
 
 __all__ = [
+    "NEVER",
+    "BatchDisturbances",
     "DiscreteFilter",
+    "DrawLayout",
     "Disturbances",
     "Event",
     "NWave",
@@ -37,6 +41,8 @@ __all__ = [
     "ShapingFilter",
     "Turbulence",
     "discretize_filter",
+    "realise_batch",
+    "variates_per_episode",
     "dryden_psd",
     "filter_psd",
     "n_wave_steps",
@@ -199,6 +205,47 @@ def on_grid(event: Event, dt: float, dt_tau: float) -> Event:
     return event
 
 
+@dataclass(frozen=True)
+class DrawLayout:
+    """Positions in the block of uniform variates one episode draws (the one definition).
+
+    :func:`sample_schedule` draws ``rng.random(size)`` per episode and
+    :func:`realise_batch` maps the same blocks of many episodes at once: [gust count, N-wave
+    count, turbulence present, sigma_w | n_gust blocks of 5 (velocity, sign, onset,
+    persistent, length) | n_boom blocks of 5 (amplitude, sign, tau_p, r, onset)], n_gust and
+    n_boom the largest counts of the scenario (unused blocks are drawn too, so that the
+    stream depends only on the scenario).
+    """
+
+    GUST_COUNT: ClassVar[int] = 0
+    BOOM_COUNT: ClassVar[int] = 1
+    TURBULENCE: ClassVar[int] = 2
+    SIGMA: ClassVar[int] = 3
+    HEAD: ClassVar[int] = 4
+    PER_EVENT: ClassVar[int] = 5
+
+    n_gust: int
+    n_boom: int
+
+    @classmethod
+    def of(cls, events: EventsConfig) -> DrawLayout:
+        """The layout of a scenario's events."""
+        return cls(events.gust.count[1], events.boom.count[1])
+
+    @property
+    def size(self) -> int:
+        """Variates per episode."""
+        return self.HEAD + self.PER_EVENT * (self.n_gust + self.n_boom)
+
+    def gust(self, j: int) -> int:
+        """First variate of gust j."""
+        return self.HEAD + self.PER_EVENT * j
+
+    def boom(self, j: int) -> int:
+        """First variate of N-wave j."""
+        return self.HEAD + self.PER_EVENT * (self.n_gust + j)
+
+
 def _draw_count(count: tuple[int, int], u: float) -> int:
     lo, hi = count
     return lo if lo == hi else min(hi, lo + int(u * (hi - lo + 1)))
@@ -213,8 +260,8 @@ def sample_schedule(
 ) -> tuple[Event, ...]:
     """Draw an episode's events (gusts, then N-waves, then turbulence).
 
-    All variates come from one block ``rng.random(4 + 5 g_max + 5 b_max)`` (g_max, b_max the
-    largest counts), mapped to the ranges: uniform values by low + (high - low) u, whole-step
+    All variates come from one block ``rng.random(DrawLayout.of(events).size)`` (see
+    :class:`DrawLayout`), mapped to the ranges: uniform values by low + (high - low) u, whole-step
     onsets by flooring, signs and persistence by comparing u with the probability. One call
     keeps the reset cheap; the stream depends only on the scenario.
 
@@ -237,10 +284,11 @@ def sample_schedule(
         The schedule, in the order gusts, N-waves, turbulence.
     """
     g, b, t = events.gust, events.boom, events.turbulence
-    u = rng.random(4 + 5 * g.count[1] + 5 * b.count[1]).tolist()
+    lay = DrawLayout.of(events)
+    u = rng.random(lay.size).tolist()
     out: list[Event] = []
-    n = _draw_count(g.count, u[0])
-    j = 4
+    n = _draw_count(g.count, u[lay.GUST_COUNT])
+    j = lay.gust(0)
     if n:
         lo, hi = _step_range(g.onset, dt, n_steps)
         v0, v1 = g.velocity
@@ -254,9 +302,9 @@ def sample_schedule(
             if not u[j + 3] < g.persistent_probability:
                 length = max(1, round((l0 + (l1 - l0) * u[j + 4]) / dt)) * dt
             out.append(SharpEdgedGust(k0 * dt, v, length))
-            j += 5
-    n = _draw_count(b.count, u[1])
-    j = 4 + 5 * g.count[1]
+            j += lay.PER_EVENT
+    n = _draw_count(b.count, u[lay.BOOM_COUNT])
+    j = lay.boom(0)
     if n:
         lo, hi = _step_range(b.onset, dt, n_steps)
         a0, a1 = b.pressure_hat
@@ -270,10 +318,10 @@ def sample_schedule(
             tau_p = n_wave_steps(t0 + (t1 - t0) * u[j + 2], r, dt_tau)[1]
             k0 = min(hi, lo + int(u[j + 4] * (hi - lo + 1)))
             out.append(NWave(k0 * dt, amp, tau_p, r))
-            j += 5
-    if t.probability >= 1.0 or (t.probability > 0.0 and u[2] < t.probability):
+            j += lay.PER_EVENT
+    if t.probability >= 1.0 or (t.probability > 0.0 and u[lay.TURBULENCE] < t.probability):
         s0, s1 = t.sigma
-        sigma = s0 + (s1 - s0) * u[3]
+        sigma = s0 + (s1 - s0) * u[lay.SIGMA]
         out.append(Turbulence(sigma, t.spectrum, t.length_scale))
     return tuple(out)
 
@@ -353,6 +401,202 @@ def realise(
         code ^= edges[k]
         changes.append((k, code))
     return Disturbances(gust, right, left, tuple(changes), turbulence)
+
+
+NEVER = 2**62  #: a sample index past every episode (sentinel of the gust breakpoints)
+
+
+# --- batched realisation (the vector env) ----------------------------------------------------
+
+
+@dataclass(frozen=True)
+class BatchDisturbances:
+    """Per-step disturbances of m episodes (rows), K = n_steps + 1 samples (columns).
+
+    Attributes
+    ----------
+    gust_breaks : ndarray (m, q + 1) of int
+        Sorted samples where the sharp-edged gust velocity may change (0 first, K, then a
+        sentinel past the end).
+    gust_values : ndarray (m, q)
+        The velocity on [gust_breaks[:, j], gust_breaks[:, j + 1]) [m/s].
+    blast_right, blast_left : ndarray (m, K)
+        As :class:`Disturbances` (N/m), bit for bit (read-only zeros
+        when the events have no N-wave).
+    turbulence : ndarray (m,) of bool
+        Whether the episode has turbulence.
+    sigma : ndarray (m,)
+        Its sigma_w [m/s] (0 without turbulence).
+    """
+
+    gust_breaks: np.ndarray
+    gust_values: np.ndarray
+    blast_right: np.ndarray
+    blast_left: np.ndarray
+    turbulence: np.ndarray
+    sigma: np.ndarray
+
+    @property
+    def gust(self) -> np.ndarray:
+        """Gust velocity w_G[k] (m, K), as :class:`Disturbances` [m/s]."""
+        m, size = self.blast_right.shape
+        lengths = np.diff(np.minimum(self.gust_breaks, size), axis=1)
+        return np.repeat(self.gust_values.ravel(), lengths.ravel()).reshape(m, size)
+
+    def gust_at(self, k: int) -> np.ndarray:
+        """Gust velocity at sample k of every episode (m,) [m/s]."""
+        q = np.count_nonzero(self.gust_breaks <= k, axis=1) - 1
+        return self.gust_values[np.arange(len(q)), q]
+
+
+def _draw_counts(count: tuple[int, int], u: np.ndarray) -> np.ndarray:
+    lo, hi = count
+    if lo == hi:
+        return np.full(u.shape, lo, dtype=np.int64)
+    return np.minimum(hi, lo + np.floor(u * (hi - lo + 1)).astype(np.int64))
+
+
+def _onsets(u: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    return np.minimum(hi, lo + np.floor(u * (hi - lo + 1)).astype(np.int64))
+
+
+def _ragged(starts: np.ndarray, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices of the ranges [start, start + length) and the offset of each in its range."""
+    total = int(lengths.sum())
+    first = np.cumsum(lengths) - lengths
+    offset = np.arange(total) - np.repeat(first, lengths)
+    return np.repeat(starts, lengths) + offset, offset
+
+
+def variates_per_episode(events: EventsConfig) -> int:
+    """Length of the uniform block :func:`sample_schedule` draws (``DrawLayout.size``)."""
+    return DrawLayout.of(events).size
+
+
+def realise_batch(
+    U: np.ndarray,
+    events: EventsConfig,
+    n_steps: int,
+    dt: float,
+    dt_tau: np.ndarray,
+    blast_force_per_unit: np.ndarray,
+) -> BatchDisturbances:
+    """Disturbances of m episodes from their uniform variates, vectorised over the episodes.
+
+    Row i equals ``realise(sample_schedule(rng_i, events, ...), ...)`` (the single env) when
+    ``U[i]`` is the block ``rng_i.random(variates_per_episode(events))`` that
+    :func:`sample_schedule` draws: the same mapping of the variates to the
+    events and the same floating-point operations per sample (tested bit for bit).
+
+    Parameters
+    ----------
+    U : ndarray (m, variates_per_episode(events))
+        Uniform variates in [0, 1).
+    events : EventsConfig
+        Ranges and probabilities.
+    n_steps : int
+        Steps per episode.
+    dt : float
+        Step [s].
+    dt_tau : ndarray (m,)
+        Step in tau of each episode's plant.
+    blast_force_per_unit : ndarray (m,)
+        P_m [N/m] of P_m hat = 1 at each episode's flight condition.
+
+    Returns
+    -------
+    BatchDisturbances
+        Gust and blast samples, turbulence flags and sigma_w.
+    """
+    m = U.shape[0]
+    size = n_steps + 1
+    g, b, t = events.gust, events.boom, events.turbulence
+    lay = DrawLayout.of(events)
+    rows = np.arange(m)
+    # sharp-edged gusts: piecewise constant, summed in schedule order at each breakpoint
+    n_g = _draw_counts(g.count, U[:, lay.GUST_COUNT])
+    g_max = g.count[1]
+    k0s, k1s, vs, present = [], [], [], []
+    if g_max:
+        lo, hi = _step_range(g.onset, dt, n_steps)
+        v0, v1 = g.velocity
+        l0, l1 = g.length
+    for j in range(g_max):
+        c = lay.gust(j)
+        v = v0 + (v1 - v0) * U[:, c]
+        if g.random_sign:
+            v = np.where(U[:, c + 1] < 0.5, -v, v)
+        k0 = _onsets(U[:, c + 2], lo, hi)
+        n_len = np.maximum(1, np.rint((l0 + (l1 - l0) * U[:, c + 4]) / dt))
+        n_len = np.maximum(1, np.rint((n_len * dt) / dt)).astype(np.int64)  # realise's rounding
+        k0 = np.rint((k0 * dt) / dt).astype(np.int64)
+        persistent = U[:, c + 3] < g.persistent_probability
+        k1 = np.where(persistent, size, np.minimum(size, k0 + n_len))
+        k0s.append(k0)
+        k1s.append(k1)
+        vs.append(v)
+        present.append(j < n_g)
+    ends = [np.zeros((m, 1), np.int64), np.full((m, 1), size), np.full((m, 1), NEVER)]
+    if g_max:
+        on = np.stack(present, axis=1)
+        K0 = np.where(on, np.stack(k0s, axis=1), 0)
+        K1 = np.where(on, np.stack(k1s, axis=1), 0)
+        P = np.sort(np.concatenate([ends[0], K0, K1, *ends[1:]], axis=1))
+        values = np.zeros((m, P.shape[1] - 1))
+        for j in range(g_max):
+            start = P[:, :-1]
+            act = on[:, j : j + 1] & (K0[:, j : j + 1] <= start) & (start < K1[:, j : j + 1])
+            values = values + np.where(act, vs[j][:, None], 0.0)
+    else:
+        P = np.concatenate(ends, axis=1)
+        values = np.zeros((m, 2))
+    # N-waves: ramps over a few steps, added in schedule order (ragged index ranges)
+    b_max = b.count[1]
+    if b_max:
+        right = np.zeros((m, size))
+        left = np.zeros((m, size))
+    else:  # no N-wave: read-only zeros (no (m, K) allocation)
+        right = left = np.broadcast_to(np.zeros(1), (m, size))
+    n_b = _draw_counts(b.count, U[:, lay.BOOM_COUNT])
+    if b_max:
+        lo, hi = _step_range(b.onset, dt, n_steps)
+        a0, a1 = b.pressure_hat
+        t0, t1 = b.tau_p
+        r0, r1 = b.r
+        flat_r = right.reshape(-1)
+        flat_l = left.reshape(-1)
+    for j in range(b_max):
+        c = lay.boom(j)
+        amp = a0 + (a1 - a0) * U[:, c]
+        if b.random_sign:
+            amp = np.where(U[:, c + 1] < 0.5, -amp, amp)
+        r = r0 + (r1 - r0) * U[:, c + 3]
+        n_end = np.maximum(1, np.rint(r * (t0 + (t1 - t0) * U[:, c + 2]) / dt_tau))
+        tau_p = n_end * dt_tau / r  # n_wave_steps in sample_schedule
+        n_end = np.maximum(1, np.rint(r * tau_p / dt_tau)).astype(np.int64)  # ... and in realise
+        tau_p = n_end * dt_tau / r
+        k0 = np.rint((_onsets(U[:, c + 4], lo, hi) * dt) / dt).astype(np.int64)
+        sel = rows[j < n_b]
+        if not sel.size:
+            continue
+        A = (amp * blast_force_per_unit)[sel]
+        slope = (dt_tau / tau_p)[sel]
+        k0, n_end = k0[sel], n_end[sel]
+        n_right = np.minimum(size, k0 + n_end) - k0
+        idx, off = _ragged(sel * size + k0, n_right)
+        flat_r[idx] += np.repeat(A, n_right) * (1.0 - off * np.repeat(slope, n_right))
+        n_left = np.minimum(size, k0 + n_end + 1) - k0 - 1
+        idx, off = _ragged(sel * size + k0 + 1, n_left)
+        off += 1
+        flat_l[idx] += np.repeat(A, n_left) * (1.0 - off * np.repeat(slope, n_left))
+    turb = np.zeros(m, dtype=bool)
+    if t.probability >= 1.0:
+        turb[:] = True
+    elif t.probability > 0.0:
+        turb = U[:, lay.TURBULENCE] < t.probability
+    s0, s1 = t.sigma
+    sigma = np.where(turb, s0 + (s1 - s0) * U[:, lay.SIGMA], 0.0)
+    return BatchDisturbances(P, values, right, left, turb, sigma)
 
 
 # --- turbulence shaping filters -------------------------------------------------------------

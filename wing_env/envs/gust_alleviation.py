@@ -2,18 +2,17 @@
 
 The class docstring of :class:`GustAlleviationEnv` is the specification. The environment steps
 the exact sampled aeroelastic plant of :func:`wing_env.pipeline.build_plant`, augmented with the
-actuator lag and the turbulence filter when a scenario asks for them, by one matrix product per
-step; every event is pre-sampled into per-step disturbance columns at reset.
+actuator lag and the turbulence filter when a scenario asks for them
+(:func:`wing_env.model.augment.env_plant`), by one matrix product per step over the per-Mach
+tables of :mod:`wing_env.envs.tables`; every event is pre-sampled into per-step disturbance
+columns at reset. Rendering: :mod:`wing_env.envs.render`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import functools
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,31 +21,30 @@ import numpy as np
 from gymnasium import spaces
 
 from wing_env.config import MACH_MIN_SUPERSONIC, ConfigError, WingConfig, load_config
-from wing_env.envs.actuator import ActuatorAuthority, flap_authority, rate_limited
+from wing_env.envs.actuator import ActuatorAuthority, rate_limited
 from wing_env.envs.events import (
-    DiscreteFilter,
     Event,
     NWave,
     SharpEdgedGust,
     Turbulence,
-    discretize_filter,
     on_grid,
     realise,
     sample_schedule,
-    shaping_filter,
 )
-from wing_env.envs.scenario import (
-    ActuatorConfig,
-    ScenarioConfig,
-    TurbulenceEvents,
-    load_scenario,
+from wing_env.envs.render import WingFigure, span_fields
+from wing_env.envs.scenario import ScenarioConfig, load_scenario
+from wing_env.envs.tables import SENSORS, BatchSpec, StepTable
+from wing_env.model.augment import (
+    DISTURBANCE_NAMES,
+    EnvPlant,
+    References,
+    env_plant,
+    reference_response,
 )
-from wing_env.model.discretize import DiscretePlant, discretize
-from wing_env.model.response import gust_history, simulate
-from wing_env.pipeline import build_beam, build_plant
-from wing_env.structure.beam import field_matrices
 
 __all__ = [
+    "DISTURBANCE_NAMES",
+    "SENSORS",
     "BatchSpec",
     "EnvPlant",
     "GustAlleviationEnv",
@@ -62,274 +60,6 @@ OBS_MODES = ("sensors", "full")
 PENALTY_MODES = ("episode", "remaining")
 RENDER_MODES = ("rgb_array",)
 RESET_OPTIONS = ("events", "mach", "state")
-#: Sensor channels: (plant output, observation name).
-SENSORS = (
-    ("w_hat_tip", "w_hat_tip"),
-    ("phi_tip", "phi_tip"),
-    ("theta_x_tip", "theta_x_tip"),
-    ("w_hat_tip_rate", "w_hat_tip_rate"),
-    ("phi_tip_rate", "phi_tip_rate"),
-    ("theta_x_tip_rate", "theta_x_tip_rate"),
-)
-DISTURBANCE_NAMES = ("w_G", "p_b_right", "p_b_left_next", "turbulence_noise")
-
-
-# --- the augmented plant --------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class EnvPlant:
-    """The discrete system the environment steps (plant + actuator lag + turbulence filter).
-
-    x[k+1] = Phi x[k] + Gamma_u a[k] + Gamma_d d[k], with the action a in [-1, 1] (after
-    saturation and rate limit) and the disturbances d = [w_G (ZOH, m/s), p_b^+[k] (N/m),
-    p_b^-[k+1] (N/m), sigma_w e_k (m/s, the turbulence filter's held white noise)].
-
-    Attributes
-    ----------
-    Phi : ndarray (n, n)
-        Transition matrix over one step dt.
-    Gamma_u : ndarray (n, 1)
-        Input per unit action (the flap's moment, and lift for ``actuator.model: flap``).
-    Gamma_d : ndarray (n, 4)
-        Disturbance inputs, columns :data:`DISTURBANCE_NAMES` (zero columns when absent).
-    C : ndarray (p, n)
-        Outputs ``output_names``: the plant's eight outputs (w_hat = w/2b, rad, per-tau rates,
-        N m), then ``turbulence_w_G`` [m/s] and ``actuator_state`` [-] when present.
-    dt : float
-        Step [s].
-    dt_tau : float
-        Step in tau = U_n t / b.
-    state_names, output_names, disturbance_names : tuple of str
-        Names.
-    blocks : dict of str to slice
-        ``modes``, ``modal_rates``, ``aero_lags``, ``gust_lags`` (the plant), ``actuator``
-        (lag state, normalised moment) and ``turbulence`` (filter states, m/s) when present.
-    base : DiscretePlant
-        The sampled aeroelastic plant without augmentation.
-    authority : ActuatorAuthority
-        Moment and lift per unit action.
-    mach : float
-        Normal Mach number.
-    A, B : ndarray
-        Continuous system in seconds: x' = A x + B [a, w_G, p_b, sigma_w e] (inputs held).
-    turbulence : DiscreteFilter or None
-        The sampled shaping filter (its noise gain is in Gamma_d and B).
-    """
-
-    Phi: np.ndarray
-    Gamma_u: np.ndarray
-    Gamma_d: np.ndarray
-    C: np.ndarray
-    dt: float
-    dt_tau: float
-    state_names: tuple[str, ...]
-    output_names: tuple[str, ...]
-    disturbance_names: tuple[str, ...]
-    blocks: dict[str, slice]
-    base: DiscretePlant
-    authority: ActuatorAuthority
-    mach: float
-    A: np.ndarray
-    B: np.ndarray
-    turbulence: DiscreteFilter | None
-
-    @property
-    def n_states(self) -> int:
-        """Number of states n."""
-        return self.Phi.shape[0]
-
-    def output(self, name: str) -> np.ndarray:
-        """Row of C of a named output."""
-        return self.C[self.output_names.index(name)]
-
-    def to_control(self, continuous: bool = False):
-        """python-control ``StateSpace`` of this system.
-
-        Parameters
-        ----------
-        continuous : bool
-            False: the discrete system (dt [s]) with inputs [action, w_G, p_b_right,
-            p_b_left_next, turbulence_noise], states exactly the env's. True: the continuous
-            system in seconds with inputs [action, w_G, p_b, turbulence_noise]; its ZOH sample
-            with dt reproduces Phi and the action, w_G and noise columns.
-        """
-        import control
-
-        states = list(self.state_names)
-        outputs = list(self.output_names)
-        if continuous:
-            return control.ss(
-                self.A,
-                self.B,
-                self.C,
-                np.zeros((self.C.shape[0], self.B.shape[1])),
-                inputs=["action", "w_G", "p_b", "turbulence_noise"],
-                outputs=outputs,
-                states=states,
-            )
-        B = np.hstack([self.Gamma_u, self.Gamma_d])
-        return control.ss(
-            self.Phi,
-            B,
-            self.C,
-            np.zeros((self.C.shape[0], B.shape[1])),
-            self.dt,
-            inputs=["action", *self.disturbance_names],
-            outputs=outputs,
-            states=states,
-        )
-
-
-@functools.lru_cache(maxsize=256)
-def _base_plant(cfg: WingConfig, dt: float, mach: float) -> DiscretePlant:
-    return build_plant(cfg, dt, mach=mach)
-
-
-def _flight_speed(cfg: WingConfig, mach: float) -> float:
-    """Speed through the frozen turbulence, U_inf = U_n / cos(Lambda) [m/s]."""
-    return mach * cfg.flight.speed_of_sound / math.cos(cfg.wing.sweep_rad)
-
-
-@functools.lru_cache(maxsize=256)
-def env_plant(
-    cfg: WingConfig,
-    dt: float,
-    mach: float,
-    actuator: ActuatorConfig,
-    turbulence: TurbulenceEvents | None,
-) -> EnvPlant:
-    """Build (cached per argument set) the augmented plant the env steps.
-
-    Parameters
-    ----------
-    cfg : WingConfig
-        Wing.
-    dt : float
-        Step [s].
-    mach : float
-        Normal Mach number [-].
-    actuator : ActuatorConfig
-        Flap (authority), lag and model.
-    turbulence : TurbulenceEvents or None
-        Spectrum and length scale of the turbulence filter; None: no filter states.
-
-    Returns
-    -------
-    EnvPlant
-        Exact ZOH/FOH sample of the continuous augmented system.
-    """
-    base = _base_plant(cfg, dt, mach)
-    cont = base.continuous
-    sc = cont.scaling
-    auth = flap_authority(
-        actuator,
-        theory=cfg.aero.theory,
-        mach=mach,
-        dynamic_pressure=sc.dynamic_pressure,
-        semichord=sc.semichord,
-    )
-    g = np.array(auth.gains)
-    tu = sc.time_unit
-    n0 = base.n_states
-    lag = actuator.time_constant
-    dfilt = None
-    filt = None
-    if turbulence is not None:
-        filt = shaping_filter(
-            turbulence.spectrum, turbulence.length_scale, _flight_speed(cfg, mach)
-        )
-        dfilt = discretize_filter(filt, dt)
-    n_lag = 1 if lag is not None else 0
-    n_f = filt.n_states if filt is not None else 0
-    n = n0 + n_lag + n_f
-    blocks = dict(base.blocks)
-    names = list(base.state_names)
-    ia = n0
-    fs = slice(n0 + n_lag, n)
-    if n_lag:
-        blocks["actuator"] = slice(ia, ia + 1)
-        names.append("actuator_state")
-    if n_f:
-        blocks["turbulence"] = fs
-        names += [f"turbulence_{i + 1}" for i in range(n_f)]
-    # continuous system in tau
-    A = np.zeros((n, n))
-    A[:n0, :n0] = cont.A
-    Bu = np.zeros((n, 1))
-    Bg = np.zeros((n, 1))
-    Bb = np.zeros((n, 1))
-    Bn = np.zeros((n, 1))
-    Bg[:n0] = cont.B_g
-    Bb[:n0] = cont.B_b
-    if n_lag:
-        A[:n0, ia] = cont.B_u @ g
-        A[ia, ia] = -tu / lag
-        Bu[ia, 0] = tu / lag
-    else:
-        Bu[:n0, 0] = cont.B_u @ g
-    if n_f:
-        A[fs, fs] = filt.A * tu
-        A[:n0, fs] = cont.B_g @ filt.C
-        Bn[fs] = filt.B * (dfilt.gain * tu)
-    C = np.zeros((cont.C.shape[0], n))
-    C[:, :n0] = cont.C
-    out_names = list(cont.output_names)
-    extra = []
-    if n_f:
-        row = np.zeros(n)
-        row[fs] = filt.C[0]
-        extra.append(row)
-        out_names.append("turbulence_w_G")
-    if n_lag:
-        row = np.zeros(n)
-        row[ia] = 1.0
-        extra.append(row)
-        out_names.append("actuator_state")
-    if extra:
-        C = np.vstack([C, *extra])
-    if not n_lag and not n_f:
-        Phi = base.Phi
-        Gamma_u = base.Gamma_u @ g[:, None]
-        Gamma_d = np.hstack([base.Gamma_g, base.Gamma_b0, base.Gamma_b1, np.zeros((n, 1))])
-    else:
-        aug = dataclasses.replace(
-            cont,
-            A=A,
-            B_u=np.hstack([Bu, Bn]),
-            B_g=Bg,
-            B_b=Bb,
-            C=C,
-            D_g=np.zeros((C.shape[0], 1)),
-            state_names=tuple(names),
-            blocks=blocks,
-            output_names=tuple(out_names),
-            control_names=("action", "turbulence_noise"),
-        )
-        d = discretize(aug, dt)
-        Phi = d.Phi
-        Gamma_u = d.Gamma_u[:, :1]
-        Gamma_d = np.hstack([d.Gamma_g, d.Gamma_b0, d.Gamma_b1, d.Gamma_u[:, 1:]])
-    for arr in (Phi, Gamma_u, Gamma_d, C):
-        arr.flags.writeable = False
-    return EnvPlant(
-        Phi=Phi,
-        Gamma_u=Gamma_u,
-        Gamma_d=Gamma_d,
-        C=C,
-        dt=float(dt),
-        dt_tau=base.dt_tau,
-        state_names=tuple(names),
-        output_names=tuple(out_names),
-        disturbance_names=DISTURBANCE_NAMES,
-        blocks=blocks,
-        base=base,
-        authority=auth,
-        mach=float(mach),
-        A=_readonly(A / tu),
-        B=_readonly(np.hstack([Bu, Bg, Bb, Bn]) / tu),
-        turbulence=dfilt,
-    )
 
 
 def _short(value: Any, limit: int = 60) -> str:
@@ -338,247 +68,12 @@ def _short(value: Any, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
-    return a
-
-
-# --- references -----------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class References:
-    """Open-loop peaks of the reference gust response (reward and observation scales).
-
-    The reference gust is a persistent sharp-edged gust V_ref from t = 0, with zero action, at
-    the episode's Mach number, sampled with the env's dt over one episode. The window stops at
-    the first sample where |tip deflection| exceeds the failure limit (deterministic fallback
-    for open-loop unstable plants above the divergence or flutter Mach, and for very soft ones).
-
-    Attributes
-    ----------
-    outputs : dict of str to float
-        Peak |y| of each plant output over the window (w_hat, rad, per-tau rates, N m).
-    states : ndarray (n0,)
-        Peak |x_i| of each plant state over the window.
-    stable : bool
-        Whether the open-loop plant is stable (all |eig(Phi)| < 1).
-    window : int
-        Samples in the window.
-    reached_limit : bool
-        Whether the window was cut at the failure limit.
-    velocity : float
-        V_ref [m/s].
-    """
-
-    outputs: dict[str, float]
-    states: np.ndarray
-    stable: bool
-    window: int
-    reached_limit: bool
-    velocity: float
-
-
-@functools.lru_cache(maxsize=256)
-def reference_response(
-    cfg: WingConfig, dt: float, mach: float, n_steps: int, velocity: float, limit: float
-) -> References:
-    """Open-loop peaks of the reference gust (see :class:`References`), cached.
-
-    Parameters
-    ----------
-    cfg : WingConfig
-        Wing.
-    dt : float
-        Step [s].
-    mach : float
-        Normal Mach number [-].
-    n_steps : int
-        Episode length in steps.
-    velocity : float
-        V_ref [m/s].
-    limit : float
-        Failure limit on |tip deflection| [m].
-    """
-    plant = _base_plant(cfg, dt, mach)
-    tau = np.arange(n_steps + 1) * plant.dt_tau
-    resp = simulate(plant, n_steps, gust=gust_history(tau, velocity, None))
-    w = np.abs(resp["w_hat_tip"]) * plant.scaling.deflection_unit
-    over = np.nonzero(w > limit)[0]
-    stop = int(over[0]) + 1 if over.size else len(w)
-    outputs = {
-        name: float(np.max(np.abs(resp.outputs[:stop, j])))
-        for j, name in enumerate(resp.output_names)
-    }
-    states = _readonly(np.max(np.abs(resp.states[:stop]), axis=0))
-    stable = bool(np.max(np.abs(np.linalg.eigvals(plant.Phi))) < 1.0)
-    return References(outputs, states, stable, stop, bool(over.size), float(velocity))
-
-
-def _state_scales(plant: EnvPlant, refs: References, sigma_max: float) -> np.ndarray:
-    """Scale of each state for the ``full`` observation (reference peaks, floored per block)."""
-    n0 = plant.base.n_states
-    scales = np.ones(plant.n_states)
-    for name in ("modes", "modal_rates", "aero_lags", "gust_lags"):
-        sl = plant.blocks[name]
-        peaks = refs.states[sl]
-        top = float(peaks.max()) if peaks.size else 0.0
-        floor = max(1e-3 * top, 1e-12)
-        scales[sl] = np.maximum(peaks, floor)
-    scales[:n0] = np.where(scales[:n0] > 0, scales[:n0], 1.0)
-    if "turbulence" in plant.blocks and plant.turbulence is not None:
-        std = np.sqrt(np.diag(plant.turbulence.covariance))
-        scales[plant.blocks["turbulence"]] = std * (sigma_max if sigma_max > 0 else 1.0)
-    return scales
-
-
-# --- per-Mach tables ------------------------------------------------------------------------
-
-
-class _Table:
-    """Everything a step needs at one Mach number, precomputed (matrices over the row z)."""
-
-    def __init__(
-        self,
-        plant: EnvPlant,
-        refs: References,
-        scenario: ScenarioConfig,
-        obs_mode: str,
-        mach_span: tuple[float, float],
-        limit: float,
-    ) -> None:
-        self.plant = plant
-        self.refs = refs
-        n = plant.n_states
-        base = plant.base
-        C = plant.C
-        self.n = n
-        ob = scenario.observation
-        n_noise = len(SENSORS) if (ob.noise_std > 0 and obs_mode == "sensors") else 0
-        # row z = [x (n) | u | w_G, p+, p-next, noise | 1 | sensor noise]
-        self.iu = n
-        self.iw, self.ip, self.il, self.ie = n + 1, n + 2, n + 3, n + 4
-        self.ione = n + 5
-        self.inoise = n + 6
-        self.width = n + 6 + n_noise
-        M = np.zeros((self.width, n))
-        M[:n] = plant.Phi.T
-        M[n] = plant.Gamma_u[:, 0]
-        M[n + 1 : n + 5] = plant.Gamma_d.T
-        self.M = M
-        out = plant.output_names
-        lag = "actuator" in plant.blocks
-        turb = plant.turbulence is not None
-        rows = {name: C[out.index(name)] for name in out}
-        sc = base.scaling
-        self.authority = plant.authority
-        v_ref = refs.velocity
-        p_ref = (
-            plant.authority.lift_slope * sc.dynamic_pressure * 2 * sc.semichord * (v_ref / sc.speed)
-        )
-        self.w_ref = max(refs.outputs["w_hat_tip"], 1e-12)
-        self.phi_ref = max(refs.outputs["phi_tip"], 1e-12)
-        cols: list[np.ndarray] = []
-        obs_names: list[str] = []
-
-        def col() -> np.ndarray:
-            c = np.zeros(self.width)
-            cols.append(c)
-            return c
-
-        if obs_mode == "sensors":
-            for j, (out_name, obs_name) in enumerate(SENSORS):
-                c = col()
-                c[:n] = rows[out_name] / max(refs.outputs[out_name], 1e-12)
-                if n_noise:
-                    c[self.inoise + j] = ob.noise_std
-                obs_names.append(obs_name)
-            c = col()
-            if lag:
-                c[plant.blocks["actuator"]] = 1.0
-            else:
-                c[self.iu] = 1.0
-            obs_names.append("actuator")
-        else:
-            self.scales = _state_scales(plant, refs, scenario.events.turbulence.sigma[1])
-            for i in range(n):
-                c = col()
-                c[i] = 1.0 / self.scales[i]
-                obs_names.append(plant.state_names[i])
-            c = col()
-            c[self.iu] = 1.0
-            obs_names.append("last_action")
-        if ob.events:
-            c = col()
-            c[self.iw] = 1.0 / v_ref
-            if turb:
-                c[:n] += rows["turbulence_w_G"] / v_ref
-            obs_names.append("w_G")
-            c = col()
-            c[self.ip] = 1.0 / p_ref
-            obs_names.append("p_b")
-        if ob.mach:
-            c = col()
-            lo, hi = mach_span
-            c[self.ione] = 0.0 if hi <= lo else (2 * plant.mach - lo - hi) / (hi - lo)
-            obs_names.append("mach")
-        self.n_obs = len(cols)
-        self.obs_names = tuple(obs_names)
-        # reward rows (exact, no noise)
-        c = col()
-        c[:n] = rows["w_hat_tip"] / self.w_ref
-        c = col()
-        c[:n] = rows["phi_tip"] / self.phi_ref
-        self.ir = self.n_obs
-        # info rows: tip deflection [m], tip twist, root bending moment, root torque, control
-        # moment, gust velocity, blast load; then the state sum (non-finite check)
-        self.iinfo = len(cols)
-        c = col()
-        c[:n] = rows["w_hat_tip"] * sc.deflection_unit
-        col()[:n] = rows["phi_tip"]
-        col()[:n] = rows["root_bending_moment"]
-        col()[:n] = rows["root_torque"]
-        c = col()
-        if lag:
-            c[plant.blocks["actuator"]] = plant.authority.max_moment
-        else:
-            c[self.iu] = plant.authority.max_moment
-        c = col()
-        c[self.iw] = 1.0
-        if turb:
-            c[:n] = rows["turbulence_w_G"]
-        col()[self.ip] = 1.0
-        self.isum = len(cols)
-        col()[:n] = 1.0
-        self.Y = np.ascontiguousarray(np.column_stack(cols))
-        # reward matrices over x (n) and a
-        cw = rows["w_hat_tip"] / self.w_ref
-        cp = rows["phi_tip"] / self.phi_ref
-        rw = scenario.reward
-        self.Q = rw.q_w * np.outer(cw, cw) + rw.q_phi * np.outer(cp, cp)
-        self.R = np.array([[rw.r_u]])
-        self.N = np.zeros((n, 1))
-        self.penalty = (
-            rw.q_w * (limit / (sc.deflection_unit * self.w_ref)) ** 2
-            if scenario.failure.penalty
-            else 0.0
-        )
-        self.blast_unit = sc.blast_force_per_span(1.0)
-        self.chol = None
-        if turb:
-            P = plant.turbulence.covariance
-            w, V = np.linalg.eigh(0.5 * (P + P.T))
-            self.chol = V * np.sqrt(np.clip(w, 0.0, None))
-        for arr in (self.M, self.Y, self.Q, self.R, self.N):
-            arr.flags.writeable = False
-
-
 class _Buffer:
     """The episode's rows z_k = [x_k, a_k, d_k, 1, noise_k], k = 0..n_steps, and views."""
 
-    def __init__(self, n_steps: int, table: _Table) -> None:
+    def __init__(self, n_steps: int, table: StepTable) -> None:
         Z = np.zeros((n_steps + 1, table.width))
-        Z[:, table.ione] = 1.0
+        Z[:, table.layout.one] = 1.0
         self._setup(Z, table.n, False, False)
 
     def _setup(self, Z: np.ndarray, n: int, gust_written: bool, blast_written: bool) -> None:
@@ -602,42 +97,6 @@ class _Buffer:
 
 
 # --- the environment ------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class BatchSpec:
-    """The per-episode tables and constants of a :class:`GustAlleviationEnv`, for batching.
-
-    Attributes
-    ----------
-    tables : tuple
-        Per-Mach step tables (one per grid point; internal layout, read by
-        :class:`~wing_env.envs.vector.GustAlleviationVectorEnv`).
-    failure_limit : float
-        Limit on |tip deflection| [m].
-    bound : float
-        Observation clip bound [-].
-    max_change : float or None
-        Largest change of the applied action per step (rate limit) [-], None without.
-    q_w, q_phi, r_u : float
-        Reward weights (see the env's reward).
-    sample_gust, sample_boom : bool
-        Whether the scenario draws sharp-edged gusts / N-waves.
-    penalty_remaining : bool
-        Failure penalty per remaining step (v0, ``failure.penalty_mode: remaining``) instead
-        of the constant ``n_steps`` steps (v1).
-    """
-
-    tables: tuple[Any, ...]
-    failure_limit: float
-    bound: float
-    max_change: float | None
-    q_w: float
-    q_phi: float
-    r_u: float
-    sample_gust: bool
-    sample_boom: bool
-    penalty_remaining: bool
 
 
 class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -906,7 +365,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
                     mach,
                     refs.window,
                 )
-            tables.append(_Table(plant, refs, sc, obs_mode, span, self._limit))
+            tables.append(StepTable(plant, refs, sc, obs_mode, span, self._limit))
         n_obs = {t.n_obs for t in tables}
         if len(n_obs) != 1:
             raise ConfigError(
@@ -1024,8 +483,8 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         Columns :data:`DISTURBANCE_NAMES`; x[k+1] = Phi x[k] + Gamma_u a[k] + Gamma_d d[k].
         Known in advance only to a clairvoyant controller (``agents.lqr.Clairvoyant``).
         """
-        t = self._tab
-        return self._Z[: self._n_steps, t.iw : t.ie + 1].copy()
+        lay = self._tab.layout
+        return self._Z[: self._n_steps, lay.w : lay.e + 1].copy()
 
     def observation_model(self) -> dict[str, np.ndarray]:
         """Linear map of the observation: obs = H x + D_u a_prev + D_d d + diag(noise_std) e.
@@ -1038,23 +497,24 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
             (n_obs,) constant terms (before clipping to the observation bounds).
         """
         t = self._tab
+        lay = t.layout
         Y = t.Y[:, : t.n_obs]
         noise = np.zeros(t.n_obs)
-        if t.width > t.inoise:
-            noise = np.abs(Y[t.inoise :]).max(axis=0)
+        if t.width > lay.noise:
+            noise = np.abs(Y[lay.noise :]).max(axis=0)
         return {
             "H": Y[: t.n].T.copy(),
-            "D_u": Y[t.iu].copy(),
-            "D_d": Y[t.iw : t.ie + 1].T.copy(),
+            "D_u": Y[lay.u].copy(),
+            "D_d": Y[lay.w : lay.e + 1].T.copy(),
             "noise_std": noise,
-            "bias": Y[t.ione].copy(),
+            "bias": Y[lay.one].copy(),
         }
 
     # -- episode ------------------------------------------------------------------------------
 
     # -- copy and pickle: the row views are rebuilt, not copied --------------------------------
 
-    _DERIVED = ("_buf", "_Z", "_rows", "_xs", "_M", "_Y")
+    _DERIVED = ("_buf", "_Z", "_rows", "_xs", "_M", "_Y", "_lay")
 
     def __getstate__(self) -> dict[str, Any]:
         state = {k: v for k, v in self.__dict__.items() if k not in self._DERIVED}
@@ -1074,6 +534,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         self._xs = buf.xs
         self._M = tab.M
         self._Y = tab.Y
+        self._lay = tab.layout
 
     def _select(self, index: int) -> None:
         tab = self._tables[index]
@@ -1144,37 +605,38 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
                     )
             schedule = tuple(on_grid(ev, sc.dt, plant.dt_tau) for ev in schedule)
         dist = realise(schedule, n_steps, sc.dt, plant.dt_tau, tab.blast_unit)
+        lay = tab.layout
         Z = self._Z
         n = tab.n
         buf = self._buf
         write = self._sample_gust or events is not None
         if write or buf.gust_written:  # columns left zero when no gust can occur
-            Z[:, tab.iw] = dist.gust
+            Z[:, lay.w] = dist.gust
             buf.gust_written = write
         write = self._sample_boom or events is not None
         if write or buf.blast_written:
-            Z[:, tab.ip] = dist.blast_right
-            Z[:-1, tab.il] = dist.blast_left[1:]
+            Z[:, lay.p] = dist.blast_right
+            Z[:-1, lay.l] = dist.blast_left[1:]
             buf.blast_written = write
         x = self._xs[0]
         x[:] = 0.0
         if plant.turbulence is not None:
             turb = dist.turbulence
             if turb is None:
-                Z[:, tab.ie] = 0.0
+                Z[:, lay.e] = 0.0
             else:
-                Z[:-1, tab.ie] = turb.sigma * rng.standard_normal(n_steps)
+                Z[:-1, lay.e] = turb.sigma * rng.standard_normal(n_steps)
                 x[plant.blocks["turbulence"]] = turb.sigma * (
                     tab.chol @ rng.standard_normal(tab.chol.shape[1])
                 )
-        if tab.width > tab.inoise:
-            Z[:, tab.inoise :] = rng.standard_normal((n_steps + 1, tab.width - tab.inoise))
+        if tab.width > lay.noise:
+            Z[:, lay.noise :] = rng.standard_normal((n_steps + 1, tab.width - lay.noise))
         if x0 is not None:
             x0 = np.asarray(x0, dtype=float)
             if x0.shape != (n,) or not np.all(np.isfinite(x0)):
                 raise ValueError(f"reset option state: expected {n} finite values")
             x[:] = x0
-        Z[0, tab.iu] = 0.0
+        Z[0, lay.u] = 0.0
         self.schedule = schedule
         self._changes = (*dist.changes, (n_steps + 2, 0))
         self._ci = 0
@@ -1210,9 +672,10 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _observe(self, k: int) -> tuple[np.ndarray, dict[str, Any]]:
         tab = self._tab
+        lay = self._lay
         y = self._rows[k] @ tab.Y
         v = y.tolist()
-        cw, cp = v[tab.ir], v[tab.ir + 1]
+        cw, cp = v[lay.reward], v[lay.reward + 1]
         self._cost_x = self._q_w * cw * cw + self._q_phi * cp * cp
         vo = v[: tab.n_obs]
         if max(vo) <= self._bound and min(vo) >= -self._bound:
@@ -1221,7 +684,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
             obs = self._clip(y[: tab.n_obs])
         if k >= self._next_k:
             self._advance(k)
-        i = tab.iinfo
+        i = lay.info
         info = {
             "time": k * self.scenario.dt,
             "tip_deflection": v[i],
@@ -1305,9 +768,10 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._max_change is not None:
             a = rate_limited(self._u, a, self._max_change)
         tab = self._tab
+        lay = self._lay
         rows = self._rows
         row = rows[k]
-        iu = tab.iu
+        iu = lay.u
         row[iu] = a
         nxt = rows[k + 1]
         np.matmul(row, self._M, out=self._xs[k + 1])
@@ -1315,14 +779,14 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         y = nxt @ self._Y
         v = y.tolist()
         reward = -(self._cost_x + self._r_u * a * a)
-        cw, cp = v[tab.ir], v[tab.ir + 1]
+        cw, cp = v[lay.reward], v[lay.reward + 1]
         self._cost_x = self._q_w * cw * cw + self._q_phi * cp * cp
         k += 1
         self._k = k
         self._u = a
-        i = tab.iinfo
+        i = lay.info
         td = v[i]
-        s = v[tab.isum]
+        s = v[lay.state_sum]
         n_obs = tab.n_obs
         failure = None
         if -self._limit <= td <= self._limit and s - s == 0.0:
@@ -1368,8 +832,8 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
             gym.logger.warn("render() called without a render_mode (allowed: 'rgb_array')")
             return None
         if self._figure is None:
-            self._figure = _WingFigure(
-                _span_fields(self.config),
+            self._figure = WingFigure(
+                span_fields(self.config),
                 semispan=self.config.wing.semispan,
                 band=(self.config.control.span_start, self.config.control.span_end),
                 limit=self._limit,
@@ -1387,57 +851,3 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     def close(self) -> None:
         """Release the figure."""
         self._figure = None
-
-
-class _WingFigure:
-    """Matplotlib (Agg) figure of the spanwise deflection and twist, redrawn per frame."""
-
-    def __init__(
-        self,
-        fields: tuple[np.ndarray, np.ndarray, np.ndarray],
-        *,
-        semispan: float,
-        band: tuple[float, float],
-        limit: float,
-        twist_scale: float,
-    ) -> None:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        eta, self._w, self._phi = fields
-        y = eta * semispan
-        self._fig = Figure(figsize=(6.4, 4.0), dpi=80)
-        self._canvas = FigureCanvasAgg(self._fig)
-        ax_w, ax_p = self._fig.subplots(2, 1, sharex=True)
-        for ax in (ax_w, ax_p):
-            ax.axvspan(band[0] * semispan, band[1] * semispan, color="0.9", lw=0)
-            ax.axhline(0.0, color="0.6", lw=0.8)
-            ax.grid(True, lw=0.3)
-        ax_w.axhline(limit, color="tab:red", ls="--", lw=0.8)
-        ax_w.axhline(-limit, color="tab:red", ls="--", lw=0.8)
-        ax_w.set_ylim(-1.2 * limit, 1.2 * limit)
-        ax_w.set_ylabel("deflection w [m]")
-        deg = math.degrees(twist_scale)
-        ax_p.set_ylim(-deg, deg)
-        ax_p.set_ylabel("twist phi [deg]")
-        ax_p.set_xlabel("span y [m] (grey: actuator band)")
-        ax_p.set_xlim(0.0, semispan)
-        (self._line_w,) = ax_w.plot(y, np.zeros_like(y), color="tab:blue", lw=2)
-        (self._line_p,) = ax_p.plot(y, np.zeros_like(y), color="tab:green", lw=2)
-        self._title = self._fig.suptitle("", fontsize=9, family="monospace")
-        self._fig.tight_layout()
-
-    def draw(self, xi: np.ndarray, title: str) -> np.ndarray:
-        self._line_w.set_ydata(self._w @ xi)
-        self._line_p.set_ydata(np.degrees(self._phi @ xi))
-        self._title.set_text(title)
-        self._canvas.draw()
-        return np.asarray(self._canvas.buffer_rgba())[..., :3].copy()
-
-
-@functools.lru_cache(maxsize=16)
-def _span_fields(cfg: WingConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(eta, w per modal coordinate [m], phi per modal coordinate [rad]) on 41 stations."""
-    eta = np.linspace(0.0, 1.0, 41)
-    f = field_matrices(build_beam(cfg), eta)
-    return eta, f.w, f.phi

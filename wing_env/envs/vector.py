@@ -13,7 +13,6 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
@@ -24,30 +23,31 @@ from gymnasium.vector.utils import batch_space
 from threadpoolctl import ThreadpoolController
 
 from wing_env.config import WingConfig
-from wing_env.envs.events import _step_range, sample_schedule
-from wing_env.envs.gust_alleviation import GustAlleviationEnv, _Table
-from wing_env.envs.scenario import EventsConfig, ScenarioConfig
+from wing_env.envs.events import (
+    NEVER,
+    DrawLayout,
+    realise_batch,
+    sample_schedule,
+    variates_per_episode,
+)
+from wing_env.envs.gust_alleviation import GustAlleviationEnv
+from wing_env.envs.scenario import ScenarioConfig
+from wing_env.envs.tables import INFO_NAMES, StepTable
 from wing_env.envs.vector_kernels import activate, advance, clip_actions, ended_ids, outputs
+from wing_env.envs.vector_plan import ALIAS, REST, ROW, XSEL, BatchPlan, padded_width
 
-__all__ = ["FAILURES", "INFO_NAMES", "GustAlleviationVectorEnv", "realise_batch"]
+__all__ = [
+    "FAILURES",
+    "INFO_NAMES",
+    "GustAlleviationVectorEnv",
+    "realise_batch",
+    "variates_per_episode",
+]
 
 DTYPES = ("float64", "float32")
 RESET_OPTIONS = ("mach", "reset_mask")
 #: ``info["failure"]`` codes: FAILURES[code] is the single env's ``info["failure"]``.
 FAILURES = (None, "tip_deflection", "non_finite")
-INFO_NAMES = (
-    "tip_deflection",
-    "tip_twist",
-    "root_bending_moment",
-    "root_torque",
-    "control_moment",
-    "gust_velocity",
-    "blast_load",
-)
-# output kinds of the plan (how one column of the single env's Y is produced in the batch)
-_ROW, _ALIAS, _XSEL, _REST, _CONST, _ZERO = range(6)
-_DISTURBANCES = ("w", "p", "l", "e")  # w_G[k], p_b^+[k], p_b^-[k+1], sigma_w e_k
-_NEVER = 2**62  # a sample index past every episode
 _NATIVE = (np.dtype(np.float32), np.dtype(np.float64))  # action dtypes the kernels take
 
 
@@ -80,204 +80,12 @@ class _BlasThreads:
                 lib.set_num_threads(prev)
 
 
-# --- batched event realisation --------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class BatchDisturbances:
-    """Per-step disturbances of m episodes (rows), K = n_steps + 1 samples (columns).
-
-    Attributes
-    ----------
-    gust_breaks : ndarray (m, q + 1) of int
-        Sorted samples where the sharp-edged gust velocity may change (0 first, K, then a
-        sentinel past the end).
-    gust_values : ndarray (m, q)
-        The velocity on [gust_breaks[:, j], gust_breaks[:, j + 1]) [m/s].
-    blast_right, blast_left : ndarray (m, K)
-        As :class:`wing_env.envs.events.Disturbances` (N/m), bit for bit (read-only zeros
-        when the events have no N-wave).
-    turbulence : ndarray (m,) of bool
-        Whether the episode has turbulence.
-    sigma : ndarray (m,)
-        Its sigma_w [m/s] (0 without turbulence).
-    """
-
-    gust_breaks: np.ndarray
-    gust_values: np.ndarray
-    blast_right: np.ndarray
-    blast_left: np.ndarray
-    turbulence: np.ndarray
-    sigma: np.ndarray
-
-    @property
-    def gust(self) -> np.ndarray:
-        """Gust velocity w_G[k] (m, K), as :class:`wing_env.envs.events.Disturbances` [m/s]."""
-        m, size = self.blast_right.shape
-        lengths = np.diff(np.minimum(self.gust_breaks, size), axis=1)
-        return np.repeat(self.gust_values.ravel(), lengths.ravel()).reshape(m, size)
-
-    def gust_at(self, k: int) -> np.ndarray:
-        """Gust velocity at sample k of every episode (m,) [m/s]."""
-        q = np.count_nonzero(self.gust_breaks <= k, axis=1) - 1
-        return self.gust_values[np.arange(len(q)), q]
-
-
-def _draw_counts(count: tuple[int, int], u: np.ndarray) -> np.ndarray:
-    lo, hi = count
-    if lo == hi:
-        return np.full(u.shape, lo, dtype=np.int64)
-    return np.minimum(hi, lo + np.floor(u * (hi - lo + 1)).astype(np.int64))
-
-
-def _onsets(u: np.ndarray, lo: int, hi: int) -> np.ndarray:
-    return np.minimum(hi, lo + np.floor(u * (hi - lo + 1)).astype(np.int64))
-
-
-def _ragged(starts: np.ndarray, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Flat indices of the ranges [start, start + length) and the offset of each in its range."""
-    total = int(lengths.sum())
-    first = np.cumsum(lengths) - lengths
-    offset = np.arange(total) - np.repeat(first, lengths)
-    return np.repeat(starts, lengths) + offset, offset
-
-
-def variates_per_episode(events: EventsConfig) -> int:
-    """Length of the uniform block :func:`~wing_env.envs.events.sample_schedule` draws."""
-    return 4 + 5 * events.gust.count[1] + 5 * events.boom.count[1]
-
-
-def realise_batch(
-    U: np.ndarray,
-    events: EventsConfig,
-    n_steps: int,
-    dt: float,
-    dt_tau: np.ndarray,
-    blast_force_per_unit: np.ndarray,
-) -> BatchDisturbances:
-    """Disturbances of m episodes from their uniform variates, vectorised over the episodes.
-
-    Row i equals ``realise(sample_schedule(rng_i, events, ...), ...)`` of the single env when
-    ``U[i]`` is the block ``rng_i.random(variates_per_episode(events))`` that
-    :func:`~wing_env.envs.events.sample_schedule` draws: the same mapping of the variates to the
-    events and the same floating-point operations per sample (tested bit for bit).
-
-    Parameters
-    ----------
-    U : ndarray (m, variates_per_episode(events))
-        Uniform variates in [0, 1).
-    events : EventsConfig
-        Ranges and probabilities.
-    n_steps : int
-        Steps per episode.
-    dt : float
-        Step [s].
-    dt_tau : ndarray (m,)
-        Step in tau of each episode's plant.
-    blast_force_per_unit : ndarray (m,)
-        P_m [N/m] of P_m hat = 1 at each episode's flight condition.
-
-    Returns
-    -------
-    BatchDisturbances
-        Gust and blast samples, turbulence flags and sigma_w.
-    """
-    m = U.shape[0]
-    size = n_steps + 1
-    g, b, t = events.gust, events.boom, events.turbulence
-    rows = np.arange(m)
-    # sharp-edged gusts: piecewise constant, summed in schedule order at each breakpoint
-    n_g = _draw_counts(g.count, U[:, 0])
-    g_max = g.count[1]
-    k0s, k1s, vs, present = [], [], [], []
-    if g_max:
-        lo, hi = _step_range(g.onset, dt, n_steps)
-        v0, v1 = g.velocity
-        l0, l1 = g.length
-    for j in range(g_max):
-        c = 4 + 5 * j
-        v = v0 + (v1 - v0) * U[:, c]
-        if g.random_sign:
-            v = np.where(U[:, c + 1] < 0.5, -v, v)
-        k0 = _onsets(U[:, c + 2], lo, hi)
-        n_len = np.maximum(1, np.rint((l0 + (l1 - l0) * U[:, c + 4]) / dt))
-        n_len = np.maximum(1, np.rint((n_len * dt) / dt)).astype(np.int64)  # realise's rounding
-        k0 = np.rint((k0 * dt) / dt).astype(np.int64)
-        persistent = U[:, c + 3] < g.persistent_probability
-        k1 = np.where(persistent, size, np.minimum(size, k0 + n_len))
-        k0s.append(k0)
-        k1s.append(k1)
-        vs.append(v)
-        present.append(j < n_g)
-    ends = [np.zeros((m, 1), np.int64), np.full((m, 1), size), np.full((m, 1), _NEVER)]
-    if g_max:
-        on = np.stack(present, axis=1)
-        K0 = np.where(on, np.stack(k0s, axis=1), 0)
-        K1 = np.where(on, np.stack(k1s, axis=1), 0)
-        P = np.sort(np.concatenate([ends[0], K0, K1, *ends[1:]], axis=1))
-        values = np.zeros((m, P.shape[1] - 1))
-        for j in range(g_max):
-            start = P[:, :-1]
-            act = on[:, j : j + 1] & (K0[:, j : j + 1] <= start) & (start < K1[:, j : j + 1])
-            values = values + np.where(act, vs[j][:, None], 0.0)
-    else:
-        P = np.concatenate(ends, axis=1)
-        values = np.zeros((m, 2))
-    # N-waves: ramps over a few steps, added in schedule order (ragged index ranges)
-    b_max = b.count[1]
-    if b_max:
-        right = np.zeros((m, size))
-        left = np.zeros((m, size))
-    else:  # no N-wave: read-only zeros (no (m, K) allocation)
-        right = left = np.broadcast_to(np.zeros(1), (m, size))
-    n_b = _draw_counts(b.count, U[:, 1])
-    if b_max:
-        lo, hi = _step_range(b.onset, dt, n_steps)
-        a0, a1 = b.pressure_hat
-        t0, t1 = b.tau_p
-        r0, r1 = b.r
-        flat_r = right.reshape(-1)
-        flat_l = left.reshape(-1)
-    for j in range(b_max):
-        c = 4 + 5 * g_max + 5 * j
-        amp = a0 + (a1 - a0) * U[:, c]
-        if b.random_sign:
-            amp = np.where(U[:, c + 1] < 0.5, -amp, amp)
-        r = r0 + (r1 - r0) * U[:, c + 3]
-        n_end = np.maximum(1, np.rint(r * (t0 + (t1 - t0) * U[:, c + 2]) / dt_tau))
-        tau_p = n_end * dt_tau / r  # n_wave_steps in sample_schedule
-        n_end = np.maximum(1, np.rint(r * tau_p / dt_tau)).astype(np.int64)  # ... and in realise
-        tau_p = n_end * dt_tau / r
-        k0 = np.rint((_onsets(U[:, c + 4], lo, hi) * dt) / dt).astype(np.int64)
-        sel = rows[j < n_b]
-        if not sel.size:
-            continue
-        A = (amp * blast_force_per_unit)[sel]
-        slope = (dt_tau / tau_p)[sel]
-        k0, n_end = k0[sel], n_end[sel]
-        n_right = np.minimum(size, k0 + n_end) - k0
-        idx, off = _ragged(sel * size + k0, n_right)
-        flat_r[idx] += np.repeat(A, n_right) * (1.0 - off * np.repeat(slope, n_right))
-        n_left = np.minimum(size, k0 + n_end + 1) - k0 - 1
-        idx, off = _ragged(sel * size + k0 + 1, n_left)
-        off += 1
-        flat_l[idx] += np.repeat(A, n_left) * (1.0 - off * np.repeat(slope, n_left))
-    turb = np.zeros(m, dtype=bool)
-    if t.probability >= 1.0:
-        turb[:] = True
-    elif t.probability > 0.0:
-        turb = U[:, 2] < t.probability
-    s0, s1 = t.sigma
-    sigma = np.where(turb, s0 + (s1 - s0) * U[:, 3], 0.0)
-    return BatchDisturbances(P, values, right, left, turb, sigma)
-
-
 def _nonempty_segments(breaks: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Drop the empty segments (equal breakpoints), keeping the order; pad with _NEVER / 0."""
+    """Drop the empty segments (equal breakpoints), keeping the order; pad with NEVER / 0."""
     keep = np.diff(breaks, axis=1) > 0
     pos = np.cumsum(keep, axis=1) - 1
     rows = np.broadcast_to(np.arange(len(breaks))[:, None], keep.shape)[keep]
-    out_b = np.full(breaks.shape, _NEVER, np.int64)
+    out_b = np.full(breaks.shape, NEVER, np.int64)
     out_v = np.zeros(values.shape)
     out_b[rows, pos[keep]] = breaks[:, :-1][keep]
     out_v[rows, pos[keep]] = values[keep]
@@ -292,175 +100,6 @@ class _Replay:
 
     def random(self, size: int) -> np.ndarray:
         return self._u[:size].copy()
-
-
-# --- the batched plan -----------------------------------------------------------------------
-
-
-def _z_index(tab: _Table, name: str) -> int:
-    """Column of the single env's row z = [x, u, w, p, l, e, 1, noise] of an entry name."""
-    if name.startswith("noise"):
-        return tab.inoise + int(name[5:])
-    return {"u": tab.iu, "w": tab.iw, "p": tab.ip, "l": tab.il, "e": tab.ie, "one": tab.ione}[name]
-
-
-class _Plan:
-    """How the single env's row product maps onto the batch (shared by all Mach tables).
-
-    The batch keeps, per env (a column), the rows ``[rest (r) | x (n) | y (n_u)]`` with rest =
-    ``[a_k, d_k (entries acting on x), d_{k+1} (entries read by the outputs)]``: one product
-    ``G @ [rest; x]`` gives x_{k+1} and the n_u distinct output rows y_{k+1} (the single env's
-    ``z_{k+1} @ Y``, folded through the transition). Output columns of Y that are copies or
-    multiples of another (reward rows = observation rows, tip deflection = scaled w_hat), of
-    one input entry (action, gust velocity) or of one state (``obs_mode="full"``) are not in
-    the product; they are formed by a scale of their source.
-    """
-
-    def __init__(
-        self, tables: Sequence[_Table], active: set[str], dtype: np.dtype, n_obs: int
-    ) -> None:
-        n_max = max(t.n for t in tables)
-        self.n = n_max
-        n_noise = tables[0].width - tables[0].inoise
-        inputs = [e for e in _DISTURBANCES if e in active] + [f"noise{j}" for j in range(n_noise)]
-        rest_names = ["u", *inputs, "one"]
-        cur = [
-            e
-            for e in _DISTURBANCES
-            if e in active and any(np.any(t.M[_z_index(t, e)] != 0) for t in tables)
-        ]
-        n_y = tables[0].Y.shape[1]
-
-        def column(t: _Table, j: int) -> np.ndarray:
-            v = np.zeros(n_max + len(rest_names))
-            v[: t.n] = t.Y[: t.n, j]
-            v[n_max:] = [t.Y[_z_index(t, e), j] for e in rest_names]
-            return v
-
-        def classify(force: set[int]) -> tuple[list[int], list[int], list[np.ndarray], list[int]]:
-            kinds: list[int] = []
-            index: list[int] = []
-            scales: list[np.ndarray] = []
-            unique: list[int] = []  # Y columns computed by the product
-            for j in range(n_y):
-                cols = [column(t, j) for t in tables]
-                x_nz = {int(i) for v in cols for i in np.flatnonzero(v[:n_max])}
-                r_nz = {rest_names[int(i)] for v in cols for i in np.flatnonzero(v[n_max:])}
-                kind, idx, s = _ROW, len(unique), np.ones(len(tables))
-                if j in force:
-                    pass
-                elif not x_nz and not r_nz:
-                    kind, s = _ZERO, np.zeros(len(tables))
-                elif not x_nz and r_nz == {"one"}:
-                    kind, s = _CONST, np.array([v[n_max + rest_names.index("one")] for v in cols])
-                elif not x_nz and len(r_nz) == 1 and "one" not in r_nz:
-                    (name,) = r_nz
-                    kind, idx = _REST, -1 - rest_names.index(name)  # resolved below
-                    s = np.array([v[n_max + rest_names.index(name)] for v in cols])
-                elif len(x_nz) == 1 and not r_nz:
-                    (i,) = x_nz
-                    kind, idx, s = _XSEL, i, np.array([v[i] for v in cols])
-                else:
-                    for q, jq in enumerate(unique):
-                        ratio = _proportional(cols, [column(t, jq) for t in tables])
-                        if ratio is not None:
-                            kind, idx, s = _ALIAS, q, ratio
-                            break
-                if kind == _ROW:
-                    unique.append(j)
-                kinds.append(kind)
-                index.append(idx)
-                scales.append(s)
-            return kinds, index, scales, unique
-
-        kinds, index, scales, unique = classify(set())
-        # observations formed outside the product (the applied action, a scaled row, one
-        # state) are put in it when they are few, so that the observation is one block of rows
-        outside = [
-            j
-            for j in range(n_obs)
-            if kinds[j] in (_ALIAS, _XSEL)
-            or (kinds[j] == _REST and rest_names[-1 - index[j]] == "u")
-        ]
-        if outside and len(outside) <= 2:
-            kinds, index, scales, unique = classify(set(outside))
-        # entries read at k+1: by the product rows and by the outputs taken from an entry
-        used = set()
-        for j in unique:
-            for t in tables:
-                used |= {e for e in inputs + ["one"] if t.Y[_z_index(t, e), j] != 0}
-        for kind, idx in zip(kinds, index):
-            if kind == _REST and rest_names[-1 - idx] != "u":
-                used.add(rest_names[-1 - idx])
-        nxt = [e for e in inputs + ["one"] if e in used]
-        both = [e for e in cur if e in nxt]
-        cur_only = [e for e in cur if e not in both]
-        next_only = [e for e in nxt if e not in both]
-        # the gust (first of both) is piecewise constant: kept as segments, not per sample
-        self.segment = "w" in both
-        self.data_names = cur_only + [e for e in both if e != "w"] + next_only
-        self.cur = cur_only + both
-        self.next = both + next_only
-        self.n_cur = len(self.cur)
-        self.next_start = len(self.cur) - len(both)  # first data row of the next block
-        self.r = 1 + len(self.cur) + len(self.next)
-        self.rest_row = {"u": 0} | {e: 1 + self.n_cur + i for i, e in enumerate(self.next)}
-        self.n_u = len(unique)
-        self.unique = tuple(unique)
-        for j, kind in enumerate(kinds):
-            if kind == _REST:
-                index[j] = self.rest_row[rest_names[-1 - index[j]]]
-        self.kinds = tuple(kinds)
-        self.index = tuple(index)
-        self.scales = np.array(scales)  # (n_y, n_tables)
-        # product output rows [x; y], padded for the float32 kernels (8-row blocks: ~7 % faster)
-        self.rows = n_max + self.n_u
-        if np.dtype(dtype) == np.float32:
-            self.rows += -self.rows % 8
-        self.G = tuple(self._fused(t, dtype) for t in tables)
-        self.Yu = tuple(np.ascontiguousarray(t.Y[:, list(unique)], dtype=dtype) for t in tables)
-
-    def _fused(self, t: _Table, dtype: np.dtype) -> np.ndarray:
-        """G (n + n_u, r + n): [x_{k+1}; y_{k+1}] = G [a_k; d_k; d_{k+1}; x_k] for one table."""
-        n, r = self.n, self.r
-        Yu = t.Y[:, list(self.unique)]
-        Yx = Yu[: t.n]
-        Gr = np.zeros((r + n, self.rows))  # row form: [rest, x] @ Gr
-        iu = t.iu
-        Gr[0, : t.n] = t.M[iu]
-        y = slice(n, n + self.n_u)
-        Gr[0, y] = t.M[iu] @ Yx + Yu[iu]
-        for c, e in enumerate(self.cur):
-            z = _z_index(t, e)
-            Gr[1 + c, : t.n] = t.M[z]
-            Gr[1 + c, y] = t.M[z] @ Yx
-        for c, e in enumerate(self.next):
-            Gr[1 + self.n_cur + c, y] = Yu[_z_index(t, e)]
-        Gr[r : r + t.n, : t.n] = t.M[: t.n]
-        Gr[r : r + t.n, y] = t.M[: t.n] @ Yx
-        return np.ascontiguousarray(Gr.T, dtype=dtype)
-
-
-def _padded_width(N: int, dtype: Any) -> int:
-    """Row length >= N of a per-env array whose row stride is not a multiple of 4 KiB."""
-    item = np.dtype(dtype).itemsize
-    width = N + -N % (64 // item) + 128 // item  # whole cache lines, then two more
-    return width + 128 // item if (width * item) % 4096 == 0 else width
-
-
-def _proportional(a: Sequence[np.ndarray], b: Sequence[np.ndarray]) -> np.ndarray | None:
-    """Per-table s with a_t = s_t b_t (relative 1e-13), or None."""
-    out = []
-    for va, vb in zip(a, b):
-        i = int(np.argmax(np.abs(vb)))
-        if vb[i] == 0.0:
-            return None
-        s = va[i] / vb[i]
-        top = np.max(np.abs(va))
-        if s == 0.0 or np.max(np.abs(va - s * vb)) > 1e-13 * top:
-            return None
-        out.append(s)
-    return np.array(out)
 
 
 # --- the vector environment -----------------------------------------------------------------
@@ -661,7 +300,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._threads = _BlasThreads(threads)
         self._n_steps = T
         spec = tpl.batch_spec()
-        self._tables: tuple[_Table, ...] = spec.tables
+        self._tables: tuple[StepTable, ...] = spec.tables
         self._limit = float(spec.failure_limit)
         self._max_change = spec.max_change
         self._q_w, self._q_phi, self._r_u = spec.q_w, spec.q_phi, spec.r_u
@@ -680,11 +319,12 @@ class GustAlleviationVectorEnv(VectorEnv):
         tab0 = self._tables[0]
         if tab0.plant.turbulence is not None:
             active.add("e")
-        self._plan = plan = _Plan(self._tables, active, self.dtype, tab0.n_obs)
+        self._plan = plan = BatchPlan(self._tables, active, self.dtype, tab0.n_obs)
         self._n_obs = tab0.n_obs
-        self._n_noise = tab0.width - tab0.inoise
-        self._out = {"cw": tab0.ir, "cp": tab0.ir + 1, "sum": tab0.isum} | {
-            key: tab0.iinfo + i for i, key in enumerate(INFO_NAMES)
+        lay = tab0.layout
+        self._n_noise = lay.n_noise
+        self._out = {"cw": lay.reward, "cp": lay.reward + 1, "sum": lay.state_sum} | {
+            key: lay.info_column(key) for key in INFO_NAMES
         }
         self._flush_c = self.dtype.type(2.0**-600 if self.dtype == np.float64 else 2.0**-30)
         x_block = [G[: plan.n, plan.r :] for G in plan.G]
@@ -708,7 +348,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         # multiple of 4 KiB apart: the per-env loops touch several rows at once, and rows at
         # such distances alias in the store buffer (4K aliasing, ~4x slower loops)
         L = self._L = plan.r + plan.rows
-        Np = _padded_width(N, self.dtype)
+        Np = padded_width(N, self.dtype)
         self._Z = (np.zeros((L, Np), self.dtype), np.zeros((L, Np), self.dtype))
         self._p = 0
         # two episode banks per env: the running one (self._act) and the next, pre-drawn
@@ -734,7 +374,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._seg_at = np.full((2, N, n_seg), -1, np.int64)  # s - 1 of a change at s >= 2
         self._seg_to = np.zeros((2, N, n_seg), self.dtype)  # the velocity from there on
         self._cal = np.zeros((T + 4, Np), self.dtype)  # the last row: unused entries
-        self._cal_set = np.zeros((T + 4, _padded_width(N, np.bool_)), dtype=bool)
+        self._cal_set = np.zeros((T + 4, padded_width(N, np.bool_)), dtype=bool)
         self._cal_slots = np.full((N, n_seg), T + 3, np.int64)  # each env's calendar rows
         self._clock = 0  # steps taken by the vector env
         self._bank_group = np.zeros((2, N), np.int64)
@@ -977,7 +617,7 @@ class GustAlleviationVectorEnv(VectorEnv):
                 g_new[j] = rng.integers(len(self._tables))
             u = U[j]
             rng.random(out=u)
-            if p_turb > 0 and (p_turb >= 1.0 or u[2] < p_turb):
+            if p_turb > 0 and (p_turb >= 1.0 or u[DrawLayout.TURBULENCE] < p_turb):
                 rng.standard_normal(out=E[j])
                 rng.standard_normal(out=F[j])
             if S is not None:
@@ -998,7 +638,7 @@ class GustAlleviationVectorEnv(VectorEnv):
             w1 = values[np.arange(m), first]
             data["w"] = np.column_stack([values[:, 0], w1])  # samples 0, 1
             at = breaks[:, 1:-1]  # changes from sample 2 on (segments are non-empty)
-            put(self._seg_at, np.where((at >= 2) & (at < _NEVER), at - 1, -1))
+            put(self._seg_at, np.where((at >= 2) & (at < NEVER), at - 1, -1))
             put(self._seg_to, values[:, 1:])
         for e in plan.data_names:
             if e == "w":
@@ -1037,9 +677,9 @@ class GustAlleviationVectorEnv(VectorEnv):
             sel = np.flatnonzero(g_new == g) if self._multi else slice(None)
             tab = self._tables[g]
             Yu = plan.Yu[g]  # y_0 = z_0 Yu, z_0 = [x_0, a = 0, d_0, 1, noise_0], term by term
-            y = np.broadcast_to(Yu[tab.ione], (len(g_new[sel]), plan.n_u)).copy()
+            y = np.broadcast_to(Yu[tab.layout.one], (len(g_new[sel]), plan.n_u)).copy()
             for e, col in data.items():
-                row = Yu[_z_index(tab, e)] if e != "one" else None
+                row = Yu[tab.layout.index(e)] if e != "one" else None
                 if row is not None and row.any():
                     y += col[sel, :1] * row
             if p_turb > 0:
@@ -1238,11 +878,11 @@ class GustAlleviationVectorEnv(VectorEnv):
         code = np.zeros(len(plan.kinds), np.int64)
         row = np.zeros(len(plan.kinds), np.int64)
         for j, (kind, idx) in enumerate(zip(plan.kinds, plan.index)):
-            if kind in (_ROW, _ALIAS):
+            if kind in (ROW, ALIAS):
                 row[j] = r + n + idx
-            elif kind == _XSEL:
+            elif kind == XSEL:
                 row[j] = r + idx
-            elif kind == _REST:
+            elif kind == REST:
                 code[j], row[j] = 1, idx
             else:
                 code[j] = 2

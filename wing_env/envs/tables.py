@@ -1,0 +1,346 @@
+"""Per-Mach step tables of the gust-alleviation envs, their named row layout and batch spec.
+
+The single env (:class:`~wing_env.envs.gust_alleviation.GustAlleviationEnv`) keeps per sample
+a row z_k and advances it by x_{k+1} = z_k M; its observation, reward rows, info values and
+state sum are the columns of z_k Y. :class:`RowLayout` names the entries of z and the columns
+of Y; :class:`StepTable` holds M, Y and the constants of one Mach number; :class:`BatchSpec`
+is what the vector env (:mod:`wing_env.envs.vector`) builds itself from. Both envs read these
+public specs only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wing_env.envs.scenario import ScenarioConfig
+from wing_env.model.augment import EnvPlant, References
+
+__all__ = ["INFO_NAMES", "SENSORS", "BatchSpec", "RowLayout", "StepTable"]
+
+#: Sensor channels: (plant output, observation name).
+SENSORS = (
+    ("w_hat_tip", "w_hat_tip"),
+    ("phi_tip", "phi_tip"),
+    ("theta_x_tip", "theta_x_tip"),
+    ("w_hat_tip_rate", "w_hat_tip_rate"),
+    ("phi_tip_rate", "phi_tip_rate"),
+    ("theta_x_tip_rate", "theta_x_tip_rate"),
+)
+#: Physical info columns of Y, in order (SI; the step info keys of both envs).
+INFO_NAMES = (
+    "tip_deflection",
+    "tip_twist",
+    "root_bending_moment",
+    "root_torque",
+    "control_moment",
+    "gust_velocity",
+    "blast_load",
+)
+
+
+@dataclass(frozen=True)
+class RowLayout:
+    """Named positions in the row z_k and in the output columns of Y of one table.
+
+    z_k = [x_k (n) | a_k | w_G[k], p_b^+[k], p_b^-[k+1], sigma_w e_k | 1 | sensor noise
+    (n_noise)]; the columns of Y: [observation (n_obs) | reward rows c_w / w_ref, c_phi /
+    phi_ref | :data:`INFO_NAMES` | sum of the states (non-finite check)].
+
+    Attributes
+    ----------
+    n, n_noise, n_obs : int
+        States, sensor-noise entries, observation entries.
+    u, w, p, l, e, one, noise : int
+        Entries of z: the applied action, the gust velocity, the blast load now and next,
+        the turbulence noise, the constant 1, the first sensor noise.
+    width : int
+        Length of z.
+    reward, info, state_sum, n_y : int
+        Columns of Y: the first reward row (w_hat_tip; phi_tip the next), the first info
+        column, the state sum; the number of columns.
+    """
+
+    #: Disturbance entries of z in order (the columns of ``EnvPlant.Gamma_d``).
+    DISTURBANCES = ("w", "p", "l", "e")
+
+    n: int
+    n_noise: int = 0
+    n_obs: int = 0
+    u: int = field(init=False)
+    w: int = field(init=False)
+    p: int = field(init=False)
+    l: int = field(init=False)  # noqa: E741
+    e: int = field(init=False)
+    one: int = field(init=False)
+    noise: int = field(init=False)
+    width: int = field(init=False)
+    reward: int = field(init=False)
+    info: int = field(init=False)
+    state_sum: int = field(init=False)
+    n_y: int = field(init=False)
+
+    def __post_init__(self) -> None:
+        n, n_obs = self.n, self.n_obs
+        values = {
+            "u": n,
+            "w": n + 1,
+            "p": n + 2,
+            "l": n + 3,
+            "e": n + 4,
+            "one": n + 5,
+            "noise": n + 6,
+            "width": n + 6 + self.n_noise,
+            "reward": n_obs,
+            "info": n_obs + 2,
+            "state_sum": n_obs + 2 + len(INFO_NAMES),
+            "n_y": n_obs + 3 + len(INFO_NAMES),
+        }
+        for key, value in values.items():
+            object.__setattr__(self, key, value)
+
+    def index(self, name: str) -> int:
+        """Entry of z of a name: ``u``, ``w``, ``p``, ``l``, ``e``, ``one`` or ``noise<j>``."""
+        if name.startswith("noise"):
+            return self.noise + int(name[5:])
+        if name not in ("u", *self.DISTURBANCES, "one"):
+            raise KeyError(f"row entry {name!r}: allowed u, w, p, l, e, one, noise<j>")
+        return getattr(self, name)
+
+    def info_column(self, name: str) -> int:
+        """Column of Y of an :data:`INFO_NAMES` value."""
+        return self.info + INFO_NAMES.index(name)
+
+
+class StepTable:
+    """Everything a step needs at one Mach number, precomputed (matrices over the row z).
+
+    x_{k+1} = z_k M and the outputs y_k = z_k Y (observation, reward rows, info, state sum;
+    columns and rows named by ``layout``, a :class:`RowLayout`). Read by both envs.
+
+    Attributes
+    ----------
+    plant : EnvPlant
+        The augmented plant.
+    refs : References
+        Its reference peaks.
+    layout : RowLayout
+        Entries of z and columns of Y.
+    M : ndarray (width, n)
+        Transition over the row z.
+    Y : ndarray (width, n_y)
+        Output columns over the row z.
+    Q, R, N : ndarray
+        The reward's quadratic form over x and a.
+    penalty : float
+        Cost of one step at the failure limit, q_w (limit / (2b w_ref))^2 (0 without
+        ``failure.penalty``).
+    obs_names : tuple of str
+        Observation names.
+    w_ref, phi_ref : float
+        Reference peaks of w_hat_tip and phi_tip.
+    scales : ndarray (n,) or None
+        State scales of the ``full`` observation.
+    blast_unit : float
+        P_m [N/m] of P_m hat = 1.
+    chol : ndarray or None
+        Factor of the turbulence filter's stationary covariance (initial filter state).
+    authority : ActuatorAuthority
+        Moment and lift per unit action.
+    """
+
+    def __init__(
+        self,
+        plant: EnvPlant,
+        refs: References,
+        scenario: ScenarioConfig,
+        obs_mode: str,
+        mach_span: tuple[float, float],
+        limit: float,
+    ) -> None:
+        self.plant = plant
+        self.refs = refs
+        n = plant.n_states
+        base = plant.base
+        C = plant.C
+        ob = scenario.observation
+        n_noise = len(SENSORS) if (ob.noise_std > 0 and obs_mode == "sensors") else 0
+        z = RowLayout(n, n_noise)  # the output columns' positions follow with n_obs below
+        self.scales = None
+        M = np.zeros((z.width, n))
+        M[:n] = plant.Phi.T
+        M[n] = plant.Gamma_u[:, 0]
+        M[n + 1 : n + 5] = plant.Gamma_d.T
+        self.M = M
+        out = plant.output_names
+        lag = "actuator" in plant.blocks
+        turb = plant.turbulence is not None
+        rows = {name: C[out.index(name)] for name in out}
+        sc = base.scaling
+        self.authority = plant.authority
+        v_ref = refs.velocity
+        p_ref = (
+            plant.authority.lift_slope * sc.dynamic_pressure * 2 * sc.semichord * (v_ref / sc.speed)
+        )
+        self.w_ref = max(refs.outputs["w_hat_tip"], 1e-12)
+        self.phi_ref = max(refs.outputs["phi_tip"], 1e-12)
+        cols: list[np.ndarray] = []
+        obs_names: list[str] = []
+
+        def col() -> np.ndarray:
+            c = np.zeros(z.width)
+            cols.append(c)
+            return c
+
+        if obs_mode == "sensors":
+            for j, (out_name, obs_name) in enumerate(SENSORS):
+                c = col()
+                c[:n] = rows[out_name] / max(refs.outputs[out_name], 1e-12)
+                if n_noise:
+                    c[z.noise + j] = ob.noise_std
+                obs_names.append(obs_name)
+            c = col()
+            if lag:
+                c[plant.blocks["actuator"]] = 1.0
+            else:
+                c[z.u] = 1.0
+            obs_names.append("actuator")
+        else:
+            self.scales = _state_scales(plant, refs, scenario.events.turbulence.sigma[1])
+            for i in range(n):
+                c = col()
+                c[i] = 1.0 / self.scales[i]
+                obs_names.append(plant.state_names[i])
+            c = col()
+            c[z.u] = 1.0
+            obs_names.append("last_action")
+        if ob.events:
+            c = col()
+            c[z.w] = 1.0 / v_ref
+            if turb:
+                c[:n] += rows["turbulence_w_G"] / v_ref
+            obs_names.append("w_G")
+            c = col()
+            c[z.p] = 1.0 / p_ref
+            obs_names.append("p_b")
+        if ob.mach:
+            c = col()
+            lo, hi = mach_span
+            c[z.one] = 0.0 if hi <= lo else (2 * plant.mach - lo - hi) / (hi - lo)
+            obs_names.append("mach")
+        self.layout = z = RowLayout(n, n_noise, len(cols))
+        self.obs_names = tuple(obs_names)
+        # reward rows (exact, no noise)
+        c = col()
+        c[:n] = rows["w_hat_tip"] / self.w_ref
+        c = col()
+        c[:n] = rows["phi_tip"] / self.phi_ref
+        assert z.reward == len(cols) - 2
+        # info rows: tip deflection [m], tip twist, root bending moment, root torque, control
+        # moment, gust velocity, blast load; then the state sum (non-finite check)
+        c = col()
+        c[:n] = rows["w_hat_tip"] * sc.deflection_unit
+        col()[:n] = rows["phi_tip"]
+        col()[:n] = rows["root_bending_moment"]
+        col()[:n] = rows["root_torque"]
+        c = col()
+        if lag:
+            c[plant.blocks["actuator"]] = plant.authority.max_moment
+        else:
+            c[z.u] = plant.authority.max_moment
+        c = col()
+        c[z.w] = 1.0
+        if turb:
+            c[:n] = rows["turbulence_w_G"]
+        col()[z.p] = 1.0
+        col()[:n] = 1.0
+        assert len(cols) == z.n_y
+        self.Y = np.ascontiguousarray(np.column_stack(cols))
+        # reward matrices over x (n) and a
+        cw = rows["w_hat_tip"] / self.w_ref
+        cp = rows["phi_tip"] / self.phi_ref
+        rw = scenario.reward
+        self.Q = rw.q_w * np.outer(cw, cw) + rw.q_phi * np.outer(cp, cp)
+        self.R = np.array([[rw.r_u]])
+        self.N = np.zeros((n, 1))
+        self.penalty = (
+            rw.q_w * (limit / (sc.deflection_unit * self.w_ref)) ** 2
+            if scenario.failure.penalty
+            else 0.0
+        )
+        self.blast_unit = sc.blast_force_per_span(1.0)
+        self.chol = None
+        if turb:
+            P = plant.turbulence.covariance
+            w, V = np.linalg.eigh(0.5 * (P + P.T))
+            self.chol = V * np.sqrt(np.clip(w, 0.0, None))
+        for arr in (self.M, self.Y, self.Q, self.R, self.N):
+            arr.flags.writeable = False
+
+    @property
+    def n(self) -> int:
+        """States n of the plant."""
+        return self.layout.n
+
+    @property
+    def n_obs(self) -> int:
+        """Observation entries."""
+        return self.layout.n_obs
+
+    @property
+    def width(self) -> int:
+        """Length of the row z."""
+        return self.layout.width
+
+
+def _state_scales(plant: EnvPlant, refs: References, sigma_max: float) -> np.ndarray:
+    """Scale of each state for the ``full`` observation (reference peaks, floored per block)."""
+    n0 = plant.base.n_states
+    scales = np.ones(plant.n_states)
+    for name in ("modes", "modal_rates", "aero_lags", "gust_lags"):
+        sl = plant.blocks[name]
+        peaks = refs.states[sl]
+        top = float(peaks.max()) if peaks.size else 0.0
+        floor = max(1e-3 * top, 1e-12)
+        scales[sl] = np.maximum(peaks, floor)
+    scales[:n0] = np.where(scales[:n0] > 0, scales[:n0], 1.0)
+    if "turbulence" in plant.blocks and plant.turbulence is not None:
+        std = np.sqrt(np.diag(plant.turbulence.covariance))
+        scales[plant.blocks["turbulence"]] = std * (sigma_max if sigma_max > 0 else 1.0)
+    return scales
+
+
+@dataclass(frozen=True)
+class BatchSpec:
+    """The per-episode tables and constants of a :class:`GustAlleviationEnv`, for batching.
+
+    Attributes
+    ----------
+    tables : tuple of StepTable
+        Per-Mach step tables (one per grid point of the env's ``mach_grid``).
+    failure_limit : float
+        Limit on |tip deflection| [m].
+    bound : float
+        Observation clip bound [-].
+    max_change : float or None
+        Largest change of the applied action per step (rate limit) [-], None without.
+    q_w, q_phi, r_u : float
+        Reward weights (see the env's reward).
+    sample_gust, sample_boom : bool
+        Whether the scenario draws sharp-edged gusts / N-waves.
+    penalty_remaining : bool
+        Failure penalty per remaining step (v0, ``failure.penalty_mode: remaining``) instead
+        of the constant ``n_steps`` steps (v1).
+    """
+
+    tables: tuple[StepTable, ...]
+    failure_limit: float
+    bound: float
+    max_change: float | None
+    q_w: float
+    q_phi: float
+    r_u: float
+    sample_gust: bool
+    sample_boom: bool
+    penalty_remaining: bool
