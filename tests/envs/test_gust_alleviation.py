@@ -742,3 +742,24 @@ def test_record_video_writes_a_video(tmp_path):
     videos = list(folder.glob("*.mp4"))
     assert len(videos) == 1 and videos[0].stat().st_size > 0
     assert frames == 21
+
+
+@pytest.mark.parametrize(
+    ("mach", "match"),
+    [
+        (float("nan"), "finite"),
+        (float("inf"), "finite"),
+        ("2.5", "real number"),
+        (True, "real number"),
+        ([2.5], "one number"),
+        (object(), "real number"),
+        (2.55, "grid values"),
+    ],
+)
+def test_reset_mach_option_is_strict(mach, match):
+    env = make("mach-random")
+    with pytest.raises(ValueError, match=match) as exc:
+        env.reset(options={"mach": mach})
+    assert "\n" not in str(exc.value) and "mach" in str(exc.value)
+    env.reset(options={"mach": env.mach_grid[1]})
+    assert env.mach == env.mach_grid[1]

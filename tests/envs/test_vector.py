@@ -541,3 +541,16 @@ def test_vector_copy_and_pickle_give_bit_identical_trajectories(clone, scenario,
 def test_make_vec_time_limit_follows_the_scenario(kwargs, steps):
     envs = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
     assert envs.horizon == steps == envs.n_steps
+
+
+@pytest.mark.parametrize(
+    ("mach", "match"),
+    [(float("nan"), "finite"), ("2.5", "real number"), (True, "real number"), ([2.5, 2.5], "grid")],
+)
+def test_vector_reset_mach_option_is_strict(mach, match):
+    envs = make(3, "mach-random")
+    with pytest.raises(ValueError, match=match) as exc:
+        envs.reset(options={"mach": mach})
+    assert "\n" not in str(exc.value) and "mach" in str(exc.value)
+    envs.reset(options={"mach": [envs.mach_grid[0]] * 3})
+    assert np.all(envs.machs == envs.mach_grid[0])

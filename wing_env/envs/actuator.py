@@ -21,10 +21,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from wing_env.envs.scenario import ActuatorConfig
 
-__all__ = ["ActuatorAuthority", "flap_authority", "lift_curve_slope", "rate_limited"]
+__all__ = [
+    "ActuatorAuthority",
+    "flap_authority",
+    "lift_curve_slope",
+    "parse_command",
+    "rate_limited",
+]
 
 
 @dataclass(frozen=True)
@@ -156,3 +165,44 @@ def rate_limited(previous: float, command: float, max_change: float) -> float:
     if change < -max_change:
         return previous - max_change
     return command
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    """One-line repr of a value, cut to ``limit`` characters."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def parse_command(action: Any) -> float:
+    """The flap command of an action as a float, or a one-line TypeError/ValueError.
+
+    Accepted: a real number (int or float, NumPy scalars too, not a bool), a list of one, or
+    an array of shape (1,) or () of an int or float dtype; it must be finite.
+    """
+    if isinstance(action, (bool, np.bool_)):
+        raise TypeError(f"action = {action!r}: expected a real number, not a bool")
+    if isinstance(action, (int, float, np.integer, np.floating)):
+        value = action
+    else:
+        try:
+            arr = np.asarray(action)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"action = {_short(action)}: expected a number, a list of 1 number or an "
+                "array of shape (1,) or ()"
+            ) from None
+        if arr.dtype.kind not in "iuf":
+            raise TypeError(
+                f"action = {_short(action)}: expected real numbers (int or float dtype), "
+                f"got dtype {arr.dtype}"
+            )
+        if arr.shape not in ((1,), ()):
+            raise ValueError(f"action: expected shape (1,) or (), got shape {arr.shape}")
+        value = arr.reshape(-1)[0]
+    try:
+        a = float(value)
+    except OverflowError:
+        a = math.inf
+    if not math.isfinite(a):
+        raise ValueError(f"action = {_short(action)}: must be finite (allowed [-1, 1])")
+    return a

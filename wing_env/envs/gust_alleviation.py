@@ -11,7 +11,6 @@ columns at reset. Rendering: :mod:`wing_env.envs.render`.
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -20,8 +19,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from wing_env.config import MACH_MIN_SUPERSONIC, ConfigError, WingConfig, load_config
-from wing_env.envs.actuator import ActuatorAuthority, rate_limited
+from wing_env.config import ConfigError, WingConfig, load_config
+from wing_env.envs.actuator import ActuatorAuthority, parse_command, rate_limited
 from wing_env.envs.events import (
     Event,
     NWave,
@@ -33,7 +32,7 @@ from wing_env.envs.events import (
 )
 from wing_env.envs.render import WingFigure, span_fields
 from wing_env.envs.scenario import ScenarioConfig, load_scenario
-from wing_env.envs.tables import SENSORS, BatchSpec, StepTable
+from wing_env.envs.tables import SENSORS, BatchSpec, StepTable, build_tables, grid_indices
 from wing_env.model.augment import (
     DISTURBANCE_NAMES,
     EnvPlant,
@@ -60,12 +59,6 @@ OBS_MODES = ("sensors", "full")
 PENALTY_MODES = ("episode", "remaining")
 RENDER_MODES = ("rgb_array",)
 RESET_OPTIONS = ("events", "mach", "state")
-
-
-def _short(value: Any, limit: int = 60) -> str:
-    """One-line repr of a value, cut to ``limit`` characters."""
-    text = " ".join(repr(value).split())
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 class _Buffer:
@@ -336,43 +329,13 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
             raise TypeError(f"physical_info = {physical_info!r}: expected True or False")
         self.physical_info = bool(physical_info)
         self._n_steps = sc.n_steps
-        if sc.mach is None:
-            grid: tuple[float, ...] = (float(cfg.flight.mach_normal),)
-        else:
-            grid = sc.mach.grid
-            if cfg.aero.theory == "supersonic" and grid[0] <= MACH_MIN_SUPERSONIC:
-                raise ConfigError(
-                    f"scenario error: mach.low = {sc.mach.low}: the supersonic theory needs "
-                    f"> {MACH_MIN_SUPERSONIC}"
-                )
-        self.mach_grid = grid
         self._limit = (
             sc.failure.tip_deflection
             if sc.failure.tip_deflection is not None
             else 0.5 * cfg.wing.semispan
         )
-        turb_cfg = sc.events.turbulence if sc.events.turbulence.probability > 0 else None
-        span = (grid[0], grid[-1])
-        tables = []
-        for mach in grid:
-            plant = env_plant(cfg, sc.dt, mach, sc.actuator, turb_cfg)
-            refs = reference_response(
-                cfg, sc.dt, mach, self._n_steps, sc.reward.reference_gust, self._limit
-            )
-            if not refs.stable:
-                logger.info(
-                    "open-loop plant unstable at M_n = %.4g (references: %d samples)",
-                    mach,
-                    refs.window,
-                )
-            tables.append(StepTable(plant, refs, sc, obs_mode, span, self._limit))
-        n_obs = {t.n_obs for t in tables}
-        if len(n_obs) != 1:
-            raise ConfigError(
-                "obs_mode='full': the plant's state size changes over the Mach grid "
-                f"{grid[0]}..{grid[-1]}; use obs_mode='sensors'"
-            )
-        self._tables = tuple(tables)
+        self.mach_grid, tables = build_tables(cfg, sc, obs_mode, self._limit)
+        self._tables = tables
         self._buffers: dict[int, _Buffer] = {}
         bound = sc.observation.bound
         self._bound = float(bound)
@@ -496,19 +459,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
             on the disturbances, ``noise_std`` (n_obs,) of the Gaussian sensor noise, ``bias``
             (n_obs,) constant terms (before clipping to the observation bounds).
         """
-        t = self._tab
-        lay = t.layout
-        Y = t.Y[:, : t.n_obs]
-        noise = np.zeros(t.n_obs)
-        if t.width > lay.noise:
-            noise = np.abs(Y[lay.noise :]).max(axis=0)
-        return {
-            "H": Y[: t.n].T.copy(),
-            "D_u": Y[lay.u].copy(),
-            "D_d": Y[lay.w : lay.e + 1].T.copy(),
-            "noise_std": noise,
-            "bias": Y[lay.one].copy(),
-        }
+        return self._tab.observation_model()
 
     # -- episode ------------------------------------------------------------------------------
 
@@ -575,12 +526,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
                 )
             events, mach, x0 = options.get("events"), options.get("mach"), options.get("state")
         if mach is not None:
-            diffs = [abs(m - float(mach)) for m in self.mach_grid]
-            index = int(np.argmin(diffs))
-            if diffs[index] > 1e-9:
-                raise ValueError(
-                    f"reset option mach = {mach}: allowed the grid values {list(self.mach_grid)}"
-                )
+            index = int(grid_indices(self.mach_grid, mach))
             self._select(index)
         elif len(self._tables) > 1:
             self._select(int(rng.integers(len(self._tables))))
@@ -704,37 +650,6 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         b = self._bound
         return np.clip(np.nan_to_num(y, nan=0.0, posinf=b, neginf=-b), -b, b).astype(np.float32)
 
-    @staticmethod
-    def _command(action: Any) -> float:
-        """The flap command of any accepted action form (see ``step``), or a one-line error."""
-        if isinstance(action, (bool, np.bool_)):
-            raise TypeError(f"action = {action!r}: expected a real number, not a bool")
-        if isinstance(action, (int, float, np.integer, np.floating)):
-            value = action
-        else:
-            try:
-                arr = np.asarray(action)
-            except (TypeError, ValueError):
-                raise TypeError(
-                    f"action = {_short(action)}: expected a number, a list of 1 number or an "
-                    "array of shape (1,) or ()"
-                ) from None
-            if arr.dtype.kind not in "iuf":
-                raise TypeError(
-                    f"action = {_short(action)}: expected real numbers (int or float dtype), "
-                    f"got dtype {arr.dtype}"
-                )
-            if arr.shape not in ((1,), ()):
-                raise ValueError(f"action: expected shape (1,) or (), got shape {arr.shape}")
-            value = arr.reshape(-1)[0]
-        try:
-            a = float(value)
-        except OverflowError:
-            a = math.inf
-        if not math.isfinite(a):
-            raise ValueError(f"action = {_short(action)}: must be finite (allowed [-1, 1])")
-        return a
-
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply the flap command for one interval dt and advance the plant exactly.
 
@@ -753,9 +668,9 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
             a = float(action[0])  # the fast path (float32 (1,) arrays from a policy)
             if a - a != 0.0:
-                a = self._command(action)  # raises
+                a = parse_command(action)  # raises
         else:
-            a = self._command(action)
+            a = parse_command(action)
         k = self._k
         if k >= self._stop:
             raise RuntimeError(

@@ -10,14 +10,28 @@ public specs only.
 
 from __future__ import annotations
 
+import logging
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from wing_env.config import MACH_MIN_SUPERSONIC, ConfigError, WingConfig
 from wing_env.envs.scenario import ScenarioConfig
-from wing_env.model.augment import EnvPlant, References
+from wing_env.model.augment import EnvPlant, References, env_plant, reference_response
 
-__all__ = ["INFO_NAMES", "SENSORS", "BatchSpec", "RowLayout", "StepTable"]
+__all__ = [
+    "INFO_NAMES",
+    "SENSORS",
+    "BatchSpec",
+    "RowLayout",
+    "StepTable",
+    "build_tables",
+    "grid_indices",
+]
+
+logger = logging.getLogger(__name__)
 
 #: Sensor channels: (plant output, observation name).
 SENSORS = (
@@ -278,6 +292,29 @@ class StepTable:
         for arr in (self.M, self.Y, self.Q, self.R, self.N):
             arr.flags.writeable = False
 
+    def observation_model(self) -> dict[str, np.ndarray]:
+        """Linear map of the observation: obs = H x + D_u a_prev + D_d d + diag(noise_std) e.
+
+        Returns
+        -------
+        dict
+            ``H`` (n_obs, n), ``D_u`` (n_obs,) on the last applied action, ``D_d`` (n_obs, 4)
+            on the disturbances, ``noise_std`` (n_obs,) of the Gaussian sensor noise, ``bias``
+            (n_obs,) constant terms (before clipping to the observation bounds).
+        """
+        lay = self.layout
+        Y = self.Y[:, : self.n_obs]
+        noise = np.zeros(self.n_obs)
+        if self.width > lay.noise:
+            noise = np.abs(Y[lay.noise :]).max(axis=0)
+        return {
+            "H": Y[: self.n].T.copy(),
+            "D_u": Y[lay.u].copy(),
+            "D_d": Y[lay.w : lay.e + 1].T.copy(),
+            "noise_std": noise,
+            "bias": Y[lay.one].copy(),
+        }
+
     @property
     def n(self) -> int:
         """States n of the plant."""
@@ -344,3 +381,101 @@ class BatchSpec:
     sample_gust: bool
     sample_boom: bool
     penalty_remaining: bool
+
+
+def grid_indices(grid: Sequence[float], mach: Any, num: int | None = None) -> np.ndarray:
+    """Indices into ``grid`` of the reset option ``mach`` (strict), or a one-line ValueError.
+
+    Parameters
+    ----------
+    grid : sequence of float
+        The env's ``mach_grid``.
+    mach : Any
+        A real number (not a bool or a string), finite, equal to a grid value within 1e-9;
+        with ``num``, also a sequence of ``num`` of them.
+    num : int, optional
+        Number of envs (vector env); None: one value (single env).
+
+    Returns
+    -------
+    ndarray of int
+        Shape () without ``num``, else (num,).
+    """
+    allowed = f"allowed the grid values {list(grid)}" + ("" if num is None else f" (or {num})")
+    text = " ".join(repr(mach).split())[:60]
+    try:
+        arr = np.asarray(mach)
+    except (TypeError, ValueError):
+        raise ValueError(f"reset option mach = {text}: expected a number; {allowed}") from None
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"reset option mach = {text}: expected a real number; {allowed}")
+    if num is None:
+        if arr.shape != ():
+            raise ValueError(f"reset option mach = {text}: expected one number; {allowed}")
+    else:
+        try:
+            arr = np.broadcast_to(arr, (num,))
+        except ValueError:
+            raise ValueError(f"reset option mach = {text}: {allowed}") from None
+    values = arr.astype(float)
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"reset option mach = {text}: must be finite; {allowed}")
+    g = np.asarray(grid, dtype=float)
+    index = np.argmin(np.abs(values[..., None] - g), axis=-1)
+    if not np.all(np.abs(g[index] - values) <= 1e-9):
+        raise ValueError(f"reset option mach = {text}: {allowed}")
+    return index
+
+
+def build_tables(
+    cfg: WingConfig, scenario: ScenarioConfig, obs_mode: str, limit: float
+) -> tuple[tuple[float, ...], tuple[StepTable, ...]]:
+    """The Mach grid of a scenario and one :class:`StepTable` per grid point.
+
+    Parameters
+    ----------
+    cfg : WingConfig
+        Wing.
+    scenario : ScenarioConfig
+        Scenario (its ``mach`` range, or the wing's ``flight.mach_normal``).
+    obs_mode : str
+        ``"sensors"`` or ``"full"``.
+    limit : float
+        Failure limit on |tip deflection| [m].
+
+    Returns
+    -------
+    grid : tuple of float
+        Normal Mach numbers.
+    tables : tuple of StepTable
+        Step tables, in grid order.
+    """
+    sc = scenario
+    if sc.mach is None:
+        grid: tuple[float, ...] = (float(cfg.flight.mach_normal),)
+    else:
+        grid = sc.mach.grid
+        if cfg.aero.theory == "supersonic" and grid[0] <= MACH_MIN_SUPERSONIC:
+            raise ConfigError(
+                f"scenario error: mach.low = {sc.mach.low}: the supersonic theory needs "
+                f"> {MACH_MIN_SUPERSONIC}"
+            )
+    turb_cfg = sc.events.turbulence if sc.events.turbulence.probability > 0 else None
+    span = (grid[0], grid[-1])
+    tables = []
+    for mach in grid:
+        plant = env_plant(cfg, sc.dt, mach, sc.actuator, turb_cfg)
+        refs = reference_response(cfg, sc.dt, mach, sc.n_steps, sc.reward.reference_gust, limit)
+        if not refs.stable:
+            logger.info(
+                "open-loop plant unstable at M_n = %.4g (references: %d samples)",
+                mach,
+                refs.window,
+            )
+        tables.append(StepTable(plant, refs, sc, obs_mode, span, limit))
+    if len({t.n_obs for t in tables}) != 1:
+        raise ConfigError(
+            "obs_mode='full': the plant's state size changes over the Mach grid "
+            f"{grid[0]}..{grid[-1]}; use obs_mode='sensors'"
+        )
+    return grid, tuple(tables)

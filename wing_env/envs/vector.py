@@ -10,7 +10,6 @@ from that sub-env's own generator exactly as the single env draws them, so sub-e
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,21 +19,30 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
-from threadpoolctl import ThreadpoolController
 
 from wing_env.config import WingConfig
 from wing_env.envs.events import (
     NEVER,
     DrawLayout,
+    ReplayVariates,
+    nonempty_segments,
     realise_batch,
     sample_schedule,
     variates_per_episode,
 )
 from wing_env.envs.gust_alleviation import GustAlleviationEnv
 from wing_env.envs.scenario import ScenarioConfig
-from wing_env.envs.tables import INFO_NAMES, StepTable
+from wing_env.envs.tables import INFO_NAMES, StepTable, grid_indices
 from wing_env.envs.vector_kernels import activate, advance, clip_actions, ended_ids, outputs
-from wing_env.envs.vector_plan import ALIAS, REST, ROW, XSEL, BatchPlan, padded_width
+from wing_env.envs.vector_plan import (
+    ALIAS,
+    REST,
+    ROW,
+    XSEL,
+    BatchPlan,
+    BlasThreads,
+    padded_width,
+)
 
 __all__ = [
     "FAILURES",
@@ -49,57 +57,6 @@ RESET_OPTIONS = ("mach", "reset_mask")
 #: ``info["failure"]`` codes: FAILURES[code] is the single env's ``info["failure"]``.
 FAILURES = (None, "tip_deflection", "non_finite")
 _NATIVE = (np.dtype(np.float32), np.dtype(np.float64))  # action dtypes the kernels take
-
-
-# --- BLAS threads ---------------------------------------------------------------------------
-
-
-@functools.lru_cache(maxsize=1)
-def _blas_libraries() -> tuple[Any, ...]:
-    """The threadpoolctl controllers of the loaded BLAS libraries (inspected once per process)."""
-    return tuple(ThreadpoolController().select(user_api="blas").lib_controllers)
-
-
-class _BlasThreads:
-    """Sets the BLAS thread count for the duration of a ``with`` block, then restores it."""
-
-    def __init__(self, threads: int | None) -> None:
-        self.threads = threads
-        self._libs = _blas_libraries() if threads is not None else ()
-        self._prev: list[int] = []
-
-    def __enter__(self) -> None:
-        self._prev = [lib.get_num_threads() for lib in self._libs]
-        for lib, prev in zip(self._libs, self._prev):
-            if prev != self.threads:
-                lib.set_num_threads(self.threads)
-
-    def __exit__(self, *exc: object) -> None:
-        for lib, prev in zip(self._libs, self._prev):
-            if prev != self.threads:
-                lib.set_num_threads(prev)
-
-
-def _nonempty_segments(breaks: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Drop the empty segments (equal breakpoints), keeping the order; pad with NEVER / 0."""
-    keep = np.diff(breaks, axis=1) > 0
-    pos = np.cumsum(keep, axis=1) - 1
-    rows = np.broadcast_to(np.arange(len(breaks))[:, None], keep.shape)[keep]
-    out_b = np.full(breaks.shape, NEVER, np.int64)
-    out_v = np.zeros(values.shape)
-    out_b[rows, pos[keep]] = breaks[:, :-1][keep]
-    out_v[rows, pos[keep]] = values[keep]
-    return out_b, out_v
-
-
-class _Replay:
-    """Stands in for a Generator in :func:`sample_schedule`: returns stored variates."""
-
-    def __init__(self, u: np.ndarray) -> None:
-        self._u = u
-
-    def random(self, size: int) -> np.ndarray:
-        return self._u[:size].copy()
 
 
 # --- the vector environment -----------------------------------------------------------------
@@ -297,7 +254,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         self.horizon = T if max_episode_steps is None else min(T, max_episode_steps)
         self.threads = threads
         self.physical_info = bool(physical_info)
-        self._threads = _BlasThreads(threads)
+        self._threads = BlasThreads(threads)
         self._n_steps = T
         spec = tpl.batch_spec()
         self._tables: tuple[StepTable, ...] = spec.tables
@@ -419,7 +376,7 @@ class GustAlleviationVectorEnv(VectorEnv):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        self._threads = _BlasThreads(self.threads)
+        self._threads = BlasThreads(self.threads)
         self._Dflat = self._D.reshape(self._D.shape[0], math.prod(self._D.shape[1:]))
 
     # -- properties -------------------------------------------------------------------------
@@ -471,7 +428,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         tab = self._tables[int(self._group[index])]
         sc = self.scenario
         u = self._bank_U[self._act[index], index]
-        return sample_schedule(_Replay(u), sc.events, self._n_steps, sc.dt, tab.plant.dt_tau)
+        return sample_schedule(ReplayVariates(u), sc.events, self._n_steps, sc.dt, tab.plant.dt_tau)
 
     def cost_matrices(self, index: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(Q, R, N) of env ``index``'s episode (see the single env)."""
@@ -565,21 +522,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         return [None if s is None else int(s) for s in seeds]
 
     def _mach_option(self, mach: Any, N: int) -> np.ndarray | None:
-        if mach is None:
-            return None
-        try:
-            values = np.broadcast_to(np.asarray(mach, dtype=float), (N,))
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"reset option mach = {mach!r}: expected a grid value or {N} of them"
-            ) from None
-        grid = np.asarray(self.mach_grid)
-        index = np.argmin(np.abs(values[:, None] - grid[None, :]), axis=1)
-        if not np.all(np.abs(grid[index] - values) <= 1e-9):
-            raise ValueError(
-                f"reset option mach = {mach}: allowed the grid values {list(self.mach_grid)}"
-            )
-        return index
+        return None if mach is None else grid_indices(self.mach_grid, mach, N)
 
     def _fill(self, ids: np.ndarray, groups: np.ndarray | None) -> None:
         """Draw the next episode of envs ``ids`` into their free bank (batched realisation)."""
@@ -633,7 +576,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         dist = realise_batch(U, sc.events, T, sc.dt, self._dt_tau_t[g_new], self._unit_t[g_new])
         data: dict[str, np.ndarray] = {}  # z[k][e], k = 0..T, of the single env's rows
         if plan.segment:
-            breaks, values = _nonempty_segments(dist.gust_breaks, dist.gust_values)
+            breaks, values = nonempty_segments(dist.gust_breaks, dist.gust_values)
             first = np.count_nonzero(breaks <= 1, axis=1) - 1  # segment of sample 1
             w1 = values[np.arange(m), first]
             data["w"] = np.column_stack([values[:, 0], w1])  # samples 0, 1

@@ -5,18 +5,31 @@
 output columns of Y the batched product computes and which are formed by a scale of a source
 (``ROW``: a product row, ``ALIAS``: a multiple of one, ``XSEL``: one state, ``REST``: one
 input entry, ``CONST``: a constant, ``ZERO``), and builds the fused matrices G.
+:class:`BlasThreads` sets the BLAS thread count for the duration of a step or reset.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from wing_env.envs.tables import RowLayout, StepTable
 
-__all__ = ["ALIAS", "CONST", "REST", "ROW", "XSEL", "ZERO", "BatchPlan", "padded_width"]
+__all__ = [
+    "ALIAS",
+    "CONST",
+    "REST",
+    "ROW",
+    "XSEL",
+    "ZERO",
+    "BatchPlan",
+    "BlasThreads",
+    "padded_width",
+]
 
 #: Output kinds of the plan (how one column of the single env's Y is produced in the batch).
 ROW, ALIAS, XSEL, REST, CONST, ZERO = range(6)
@@ -180,3 +193,29 @@ def _proportional(a: Sequence[np.ndarray], b: Sequence[np.ndarray]) -> np.ndarra
             return None
         out.append(s)
     return np.array(out)
+
+
+@functools.lru_cache(maxsize=1)
+def _blas_libraries() -> tuple[Any, ...]:
+    """The threadpoolctl controllers of the loaded BLAS libraries (inspected once per process)."""
+    return tuple(ThreadpoolController().select(user_api="blas").lib_controllers)
+
+
+class BlasThreads:
+    """Sets the BLAS thread count for the duration of a ``with`` block, then restores it."""
+
+    def __init__(self, threads: int | None) -> None:
+        self.threads = threads
+        self._libs = _blas_libraries() if threads is not None else ()
+        self._prev: list[int] = []
+
+    def __enter__(self) -> None:
+        self._prev = [lib.get_num_threads() for lib in self._libs]
+        for lib, prev in zip(self._libs, self._prev):
+            if prev != self.threads:
+                lib.set_num_threads(self.threads)
+
+    def __exit__(self, *exc: object) -> None:
+        for lib, prev in zip(self._libs, self._prev):
+            if prev != self.threads:
+                lib.set_num_threads(prev)

@@ -23,8 +23,8 @@ from wing_env.pipeline import build_plant
 
 if TYPE_CHECKING:  # (the env modules import this one)
     from wing_env.envs.actuator import ActuatorAuthority
-    from wing_env.envs.events import DiscreteFilter
     from wing_env.envs.scenario import ActuatorConfig, TurbulenceEvents
+    from wing_env.envs.turbulence import DiscreteFilter
 
 __all__ = ["DISTURBANCE_NAMES", "EnvPlant", "References", "env_plant", "reference_response"]
 
@@ -178,7 +178,7 @@ def env_plant(
         Exact ZOH/FOH sample of the continuous augmented system.
     """
     from wing_env.envs.actuator import flap_authority
-    from wing_env.envs.events import discretize_filter, shaping_filter
+    from wing_env.envs.turbulence import discretize_filter, shaping_filter
 
     base = _base_plant(cfg, dt, mach)
     cont = base.continuous
