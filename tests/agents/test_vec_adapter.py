@@ -9,7 +9,7 @@ import wing_env  # noqa: F401  (registers the env)
 from agents.vec_adapter import GustAlleviationSB3VecEnv, make_sb3_vec_env
 from wing_env.envs.vector import GustAlleviationVectorEnv
 
-ENV_ID = "wing_env/GustAlleviation-v0"
+ENV_ID = "wing_env/GustAlleviation-v1"
 
 
 def test_make_returns_a_seeded_vecenv():

@@ -128,8 +128,13 @@ class GustAlleviationVectorEnv(VectorEnv):
     * ``DISABLED``: ended envs must be reset with ``reset(options={"reset_mask": mask})``;
       stepping while one has ended raises.
 
-    Truncation is at ``min(n_steps, max_episode_steps)`` (``gymnasium.make_vec`` passes the
-    registration's 500).
+    Truncation is at ``min(n_steps, max_episode_steps)``: n_steps = duration / dt for v1
+    (``gymnasium.make_vec`` passes no limit), 500 for v0 (its registered limit).
+
+    ## Copy and pickle
+
+    ``copy.deepcopy`` and ``pickle`` give an env that continues bit-identically (the BLAS
+    thread controllers and the flat view of the episode data are rebuilt on unpickling).
 
     ## Returns
 
