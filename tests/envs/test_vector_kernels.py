@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from wing_env.envs.vector_plan import padded_width as _padded_width
 from wing_env.envs.vector_kernels import clip_actions, ended_ids, outputs
+from wing_env.envs.vector_plan import padded_width as _padded_width
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
