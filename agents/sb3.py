@@ -1,6 +1,6 @@
 """Stable-Baselines3 training and trained-policy controllers (PPO, SAC, TD3).
 
-Hyperparameters come from ``configs/agents/<algo>.yaml`` in rl-zoo3's format: one block per
+Hyperparameters come from ``wing_env/configs/agents/<algo>.yaml`` in rl-zoo3's format: one block per
 env id with ``n_envs``, ``n_timesteps``, ``policy``, ``normalize`` and the algorithm's keyword
 arguments (``policy_kwargs`` as rl-zoo3's ``"dict(...)"`` string, parsed without eval).
 
@@ -25,13 +25,14 @@ from typing import Any
 import numpy as np
 import yaml
 
+from wing_env.resources import config_file
+
 __all__ = ["ALGOS", "SB3Policy", "load_hyperparameters", "train"]
 
 log = logging.getLogger(__name__)
 
 ALGOS = ("ppo", "sac", "td3")
 ENV_ID = "wing_env/GustAlleviation-v0"
-_ROOT = Path(__file__).resolve().parents[1]
 EVAL_SEED = 1_000_000  # the fixed evaluation episodes start here (disjoint from training seeds)
 _CKPT = re.compile(r"model_(\d+)_steps\.zip$")
 
@@ -63,9 +64,12 @@ def _parse_policy_kwargs(text: str) -> dict[str, Any]:
 
 
 def load_hyperparameters(algo: str, path: str | Path | None = None) -> dict[str, Any]:
-    """The env id's block of ``configs/agents/<algo>.yaml`` (rl-zoo3 format), validated."""
+    """The env id's block of an agent YAML (rl-zoo3 format), validated.
+
+    The default file is the shipped ``wing_env/configs/agents/<algo>.yaml`` (package resource).
+    """
     _algo_class(algo)
-    path = Path(path) if path else _ROOT / "configs" / "agents" / f"{algo}.yaml"
+    path = Path(path) if path else config_file("agents", algo)
     try:
         data = yaml.safe_load(path.read_text())
     except OSError as exc:

@@ -387,13 +387,15 @@ def apply_overrides(config: WingConfig, overrides: list[str] | tuple[str, ...]) 
 def read_yaml_mapping(path: str | Path, what: str = "config") -> dict[str, Any]:
     """Read a YAML file whose top level is a mapping (empty file: ``{}``).
 
+    ``path`` may also be a package resource (:mod:`wing_env.resources`).
+
     Raises
     ------
     ConfigError
         Unreadable file, invalid YAML or a top level that is not a mapping.
     """
     try:
-        text = Path(path).read_text()
+        text = (path if hasattr(path, "read_text") else Path(path)).read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"{what} error: cannot read {path}: {exc.strerror}") from None
     try:

@@ -12,7 +12,8 @@ which follow Eq. (18) and the ``boom`` block of the wing configuration. Ranges a
 :class:`wing_env.config.ConfigError` naming the dotted key, the value and the allowed range
 (unknown keys list the allowed ones), in the style of :mod:`wing_env.config`.
 
-The shipped scenarios live in ``configs/scenarios/*.yaml`` (:func:`scenario_names`).
+The shipped scenarios are the package files ``wing_env/configs/scenarios/*.yaml``
+(:func:`scenario_names`; the repository's ``configs/scenarios`` is the same folder).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from wing_env.config import ConfigError, format_validation_error, read_yaml_mapping
+from wing_env.resources import config_dir, config_file, config_names
 
 __all__ = [
     "SCENARIO_DIR",
@@ -43,8 +45,8 @@ __all__ = [
     "scenario_names",
 ]
 
-#: Directory of the shipped scenario files (``configs/scenarios`` of the repository).
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "configs" / "scenarios"
+#: Folder of the shipped scenario files (package resource ``wing_env/configs/scenarios``).
+SCENARIO_DIR = config_dir("scenarios")
 
 #: Largest number of events of one kind per episode (the active-event bookkeeping uses one bit
 #: of a 64-bit integer per event).
@@ -349,8 +351,8 @@ def _validate(data: dict[str, Any], source: str) -> ScenarioConfig:
 
 
 def scenario_names() -> tuple[str, ...]:
-    """Names of the shipped scenarios (``configs/scenarios/<name>.yaml``)."""
-    return tuple(sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml")))
+    """Names of the shipped scenarios (``wing_env/configs/scenarios/<name>.yaml``)."""
+    return config_names("scenarios")
 
 
 def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
@@ -434,7 +436,7 @@ def load_scenario(
                     f"scenario = {str(scenario)!r}: unknown; allowed: {', '.join(names)} "
                     "(or a path to a .yaml file)"
                 )
-            path = SCENARIO_DIR / f"{scenario}.yaml"
+            path = config_file("scenarios", str(scenario))
         data = read_yaml_mapping(path, "scenario")
         data.setdefault("name", path.stem)
         cfg = _validate(data, str(path))

@@ -1,7 +1,7 @@
 """Paper-reproduction report: every table and figure of Qin & Librescu (2003) our copy allows.
 
-Published values come from ``tests/validation/data`` (Table 4, Goland); the held-out tables
-(Table 3, Table 5) are computed in the paper's layout with no published column.
+Published values come from the package data ``wing_env/data/validation`` (Table 4, Goland); the
+held-out tables (Table 3, Table 5) are computed in the paper's layout with no published column.
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ import csv
 import logging
 import platform
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,18 +24,18 @@ from wing_env.report.plots import (
     plot_tip_histories,
 )
 from wing_env.report.tables import divergence_table
+from wing_env.resources import config_file, data_file
+
+if TYPE_CHECKING:
+    from importlib.resources.abc import Traversable
 
 __all__ = ["write_reproduction_report"]
 
 log = logging.getLogger(__name__)
 
-_ROOT = Path(__file__).resolve().parents[2]
-_DATA = _ROOT / "tests" / "validation" / "data"
-_GOLAND = _ROOT / "configs" / "wings" / "goland.yaml"
 
-
-def _read_csv(path: Path) -> list[dict[str, str]]:
-    with path.open() as fh:
+def _read_csv(path: Traversable) -> list[dict[str, str]]:
+    with path.open(encoding="utf-8") as fh:
         return list(csv.DictReader(line for line in fh if not line.startswith("#")))
 
 
@@ -48,7 +49,7 @@ def _table4(doc: Document, base: WingConfig) -> None:
     doc.heading("Table 4 — warping restraint and transverse shear, divergence Mach (Λ = 0)")
     published = {
         (float(r["ply_angle_deg"]), float(r["aspect_ratio"]), r["model"]): r
-        for r in _read_csv(_DATA / "table4.csv")
+        for r in _read_csv(data_file("table4.csv"))
     }
     models = ["WR+TS", "WR+NTS", "FW+TS"]
     ours = divergence_table(base, [45, 75], [5, 6, 7], models)
@@ -124,9 +125,9 @@ def _table3(doc: Document, base: WingConfig, plies: list[float]) -> None:
 
 def _goland(doc: Document, quick: bool) -> dict:
     doc.heading("Table 1 — Goland wing flutter (incompressible strip theory)")
-    cfg = load_config(_GOLAND)
+    cfg = load_config(config_file("wings", "goland"))
     res, a = flutter(cfg, 50.0, 250.0, 60 if quick else 200)
-    pub = {r["quantity"]: r for r in _read_csv(_DATA / "goland.csv")}
+    pub = {r["quantity"]: r for r in _read_csv(data_file("goland.csv"))}
     v_lo, v_hi = float(pub["flutter_speed"]["low"]), float(pub["flutter_speed"]["high"])
     f_pub = float(pub["flutter_frequency"]["low"])
     v = res.flutter_value
