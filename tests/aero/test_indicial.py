@@ -159,9 +159,25 @@ def _pressure_fields(mach):
     return f_a, f_g, (xi_1, xi_2)
 
 
+@pytest.mark.parametrize("mach", (1.3, 2.0, 4.0))
+def test_pressure_field_low_frequency_limit(mach):
+    """Quasi-steady check of the plunge field (docs/physics.md 6.1): int (f - M/B) / xi^2 = -M/B^3.
+
+    Slowly varying downwash must give p = (rho U / B) [w - (x/U) w' / (M^2 - 1)]; the classical
+    (M^2 - 2)/(M^2 - 1) pitch-damping factor follows from it.
+    """
+    f_a, f_g, (xi_1, xi_2) = _pressure_fields(mach)
+    beta = math.sqrt(mach**2 - 1)
+    inner = quad(
+        lambda x: (f_a(x) + f_g(x) - mach / beta) / x**2, xi_1, xi_2, epsabs=1e-13, limit=200
+    )[0]
+    tail = (1.0 - mach / beta) / xi_2  # f = 1 for xi >= xi_2 (zero below xi_1)
+    assert inner + tail == pytest.approx(-mach / beta**3, rel=1e-9)
+
+
 @pytest.mark.parametrize("mach", (1.3, 4.0))
 def test_phase_two_closed_forms_against_quadrature_of_pressures(mach):
-    """Integrate the pressure fields of aero.md Sect. 1.1 numerically (independent of 1.2)."""
+    """Integrate the pressure fields of docs/physics.md 6.1 numerically (not the closed forms)."""
     f_a, f_g, kinks = _pressure_fields(mach)
     tau_1, tau_2 = phase_boundaries(mach)
     for tau in np.linspace(tau_1, tau_2, 5)[1:-1]:
@@ -237,7 +253,7 @@ def test_unknown_name_and_negative_tau_raise():
 
 
 def test_documented_constraint_values():
-    # aero.md Sect. 5: consecutive poles at least 1.5 apart, |A_i| <= 5 max|Phi - A0|
+    # docs/physics.md 6.1 (fits): consecutive poles at least 1.5 apart, |A_i| <= 5 max|Phi - A0|
     assert MIN_POLE_RATIO == 1.5
     assert AMPLITUDE_BOUND_FACTOR == 5.0
 
@@ -384,7 +400,7 @@ def test_incompressible_references():
     assert float(wagner(0.0)) == pytest.approx(0.5)
     assert float(wagner(np.inf)) == 1.0 and float(kussner(np.inf)) == 1.0
     assert float(kussner(0.0)) == pytest.approx(0.0, abs=1e-15)
-    # values of aero.md Sect. 5, part E
+    # values of the R. T. Jones and Sears-Sparks formulas (docs/physics.md 6.2), 4 decimals
     assert float(wagner(1.0)) == pytest.approx(0.5942, abs=5e-5)
     assert float(wagner(20.0)) == pytest.approx(0.9328, abs=5e-5)
     assert float(kussner(1.0)) == pytest.approx(0.3770, abs=5e-5)

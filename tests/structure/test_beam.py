@@ -89,7 +89,7 @@ def test_uncoupled_vlasov_torsion_exact():
     exact = shooting_frequencies(F, [2, 3], tip, np.linspace(50, 1600, 800))[:2]
     nearest = [beam.frequencies_hz[np.argmin(np.abs(beam.frequencies_hz - e))] for e in exact]
     np.testing.assert_allclose(nearest, exact, rtol=1e-4)
-    # warping restraint stiffens torsion (53.06 vs 46.46 Hz, structure notes §8)
+    # warping restraint stiffens torsion above the free-warping St-Venant value
     assert exact[0] > 1.1 * (math.sqrt(GJ / Ip) / (4 * L))
 
 

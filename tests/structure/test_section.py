@@ -50,7 +50,8 @@ def test_isotropic_box_matches_thin_walled_closed_forms():
 
 
 def test_paper_wing_stiffnesses_match_reference_values():
-    # Independent reference implementation (shared/physics/structure.md §6), SI.
+    # Values of an independent reference implementation of the closed forms of docs/physics.md
+    # §4.1 (circular arcs, h = 0.0203 m), SI; not published values.
     ref = {
         45: (5.4155e5, 3.7484e5, 8.2796e7, -3.6598e4, 3.7787e3, 1.0234e6),
         75: (6.4472e6, 2.6062e6, 8.6648e7, -2.5446e5, 2.2339e4, 1.7660e6),
@@ -73,7 +74,7 @@ def test_coupling_is_odd_about_90_degrees(theta):
     ml = biconvex_midline(0.757, 0.0997)
     a = cas_section_properties(paper_wall(theta), ml)
     b = cas_section_properties(paper_wall(180 - theta), ml)
-    assert a.a37 > 0  # wash-in for backward-swept fibres (structure notes §4)
+    assert a.a37 > 0  # wash-in for backward-swept fibres (docs/physics.md §3)
     assert b.a37 == pytest.approx(-a.a37, rel=1e-12)
     for key in ("a33", "a55", "a66", "a77"):
         assert getattr(b, key) == pytest.approx(getattr(a, key), rel=1e-12)

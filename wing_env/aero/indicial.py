@@ -5,16 +5,16 @@ This module provides
 * the exact indicial functions of a thin flat plate in 2-D linearised supersonic flow, in closed
   form (phase I polynomials, phase II closed forms, phase III Ackeret), for a step in plunge
   (heave) velocity, a step in pitch rate and the entry into a sharp-edged gust
-  (paper Eqs. 11-14 and 17, derivation in ``shared/physics/aero.md`` Sects. 1.2-1.3);
+  (paper Eqs. 11-14 and 17; derivation in ``docs/physics.md`` Sect. 6.1);
 * their exponential ("quasi-polynomial") approximations of paper Eq. (15),
   ``Phi(tau) ~ A0 + sum_i A_i exp(-beta_i tau)``, fitted by variable projection with the
-  constraints of ``aero.md`` Sect. 5, singly (:func:`fit_indicial`) or with poles shared by
-  the functions driven by the same input (:func:`fit_indicial_group`);
+  constraints of ``docs/physics.md`` Sect. 6.1, singly (:func:`fit_indicial`) or with poles
+  shared by the functions driven by the same input (:func:`fit_indicial_group`);
 * the classical incompressible references (Wagner after R. T. Jones, Kuessner after
   Sears & Sparks).
 
-Conventions (``aero.md`` Sect. 0)
----------------------------------
+Conventions (``docs/physics.md`` Sect. 6.1)
+-------------------------------------------
 * Chord ``c = 2b``; non-dimensional time ``tau = U t / b`` (semichords travelled) [-].
 * Every function is a coefficient divided by ``2*pi`` ("per 2 pi"), because the paper writes the
   loads with the factor ``pi rho U^2 (2b) = 2 pi q c``:
@@ -38,8 +38,8 @@ Conventions (``aero.md`` Sect. 0)
 * Phase boundaries: ``tau_1 = 2M/(M+1)`` (the aft-running wave reaches the trailing edge) and
   ``tau_2 = 2M/(M-1)`` (the last wave leaves it); ``B = sqrt(M^2 - 1)``.
 
-By the flow-reversal theorem ``(Phi_cq)_{c/2} == (Phi_cM)_{c/2}`` identically (``aero.md``
-Sect. 1.2), so the two share one fit.
+By the flow-reversal theorem ``(Phi_cq)_{c/2} == (Phi_cM)_{c/2}`` identically (``docs/physics.md``
+Sect. 6.1), so the two share one fit.
 """
 
 from __future__ import annotations
@@ -92,10 +92,10 @@ _ALL_NAMES: tuple[str, ...] = FUNCTION_NAMES + LEADING_EDGE_NAMES
 _CANONICAL_FIT_NAME: dict[str, str] = {"Phi_cq": "Phi_cM"}
 
 MIN_POLE_RATIO: float = 1.5
-"""Smallest ratio ``beta_{i+1}/beta_i`` between consecutive poles of a fit (``aero.md`` Sect. 5)."""
+"""Smallest ratio ``beta_{i+1}/beta_i`` between consecutive poles of a fit (docs/physics.md 6.1)."""
 
 AMPLITUDE_BOUND_FACTOR: float = 5.0
-"""Bound ``|A_i| <= AMPLITUDE_BOUND_FACTOR * max|Phi - A0|`` on the fit amplitudes (Sect. 5)."""
+"""Bound ``|A_i| <= AMPLITUDE_BOUND_FACTOR * max|Phi - A0|`` of the fits (docs/physics.md)."""
 
 MAX_BETA: float = 25.0
 """Largest admissible pole [1/tau]. A faster pole is not resolved on the fit grid near
@@ -173,14 +173,14 @@ def phase_boundaries(mach: float) -> tuple[float, float]:
     -------
     tuple of float
         ``(tau_1, tau_2)``: the aft-running Mach wave from the leading edge reaches the trailing
-        edge at ``tau_1``; the last wave leaves it at ``tau_2`` (``aero.md`` Sect. 1.1).
+        edge at ``tau_1``; the last wave leaves it at ``tau_2`` (``docs/physics.md`` Sect. 6.1).
     """
     m = _check_mach(mach)
     return 2.0 * m / (m + 1.0), 2.0 * m / (m - 1.0)
 
 
 def _leading_edge_coefficients(tau: NDArray[np.float64], mach: float) -> dict[str, NDArray]:
-    """Exact coefficients (not divided by 2 pi) about the leading edge, ``aero.md`` Sect. 1.2.
+    """Exact coefficients (not divided by 2 pi) about the leading edge, ``docs/physics.md`` 6.1.
 
     Returns ``c_la`` (lift per alpha), ``c_ma`` (LE moment per alpha), ``c_lq``, ``c_mq`` (per
     ``q c / U``), ``c_lg``, ``c_mg`` (per ``w_g / U``). ``tau`` is a 1-D array, ``tau >= 0``.
@@ -287,7 +287,7 @@ def _all_exact(tau: NDArray[np.float64], mach: float) -> dict[str, NDArray]:
 def exact_indicial(name: str, tau: ArrayLike, mach: float) -> np.ndarray:
     """Exact 2-D supersonic indicial function (per 2 pi) at non-dimensional times ``tau``.
 
-    Closed forms of ``aero.md`` Sects. 1.2-1.3: polynomials in phase I
+    Closed forms of ``docs/physics.md`` Sect. 6.1: polynomials in phase I
     (``0 <= tau <= tau_1 = 2M/(M+1)``), arccos closed forms in phase II, Ackeret constants in
     phase III (``tau >= tau_2 = 2M/(M-1)``). Mid-chord functions follow from the leading-edge
     ones by the transfer of Eq. (14); the gust functions are those of Eq. (17). The functions are
@@ -345,7 +345,7 @@ def steady_value(name: str, mach: float) -> float:
         ``k / (pi B)`` with ``B = sqrt(M^2 - 1)`` and ``k = 2`` (``Phi_c``, ``psi_c``: lift slope
         ``4/B``), ``0`` (mid-chord ``Phi_cM``, ``Phi_cq``, ``psi_cM``: centre of pressure at
         mid-chord), ``-1/6`` (``Phi_cMq``), ``-1`` (``Phi_cM0``), ``1`` (``Phi_cq0``),
-        ``-2/3`` (``Phi_cMq0``); ``aero.md`` Sect. 1.3.
+        ``-2/3`` (``Phi_cMq0``); ``docs/physics.md`` Sect. 6.1.
     """
     _check_name(name)
     m = _check_mach(mach)
@@ -366,7 +366,8 @@ def initial_value(name: str, mach: float) -> float:
     -------
     float
         ``k / (pi M)`` with the same ``k`` as :func:`steady_value` (lift slope ``4/M``), except
-        for the gust functions ``psi_c`` and ``psi_cM``, which start from 0 (``aero.md`` Sect. 1.3).
+        for the gust functions ``psi_c`` and ``psi_cM``, which start from 0
+        (``docs/physics.md`` Sect. 6.1).
     """
     _check_name(name)
     m = _check_mach(mach)
@@ -883,8 +884,8 @@ class IndicialFit:
 
     Notes
     -----
-    The Duhamel/lag-state realisation (``aero.md`` Sect. 4) needs ``A0``, ``A_i``, ``beta_i`` and
-    ``Phi(0) = A0 + sum A_i`` (:attr:`initial_value`).
+    The Duhamel/lag-state realisation (``docs/physics.md`` Sect. 6.4) needs ``A0``, ``A_i``,
+    ``beta_i`` and ``Phi(0) = A0 + sum A_i`` (:attr:`initial_value`).
     """
 
     name: str
@@ -931,8 +932,8 @@ class IndicialFit:
 class IndicialGroupFit:
     """Joint fit of several indicial functions that share their poles (lag states).
 
-    Functions driven by the same input share the lag states of that input (``aero.md`` Sect. 4,
-    "Sharing states"): ``("Phi_c", "Phi_cM")`` by the plunge input ``w_aT``,
+    Functions driven by the same input share the lag states of that input (``docs/physics.md``
+    Sects. 6.1 and 6.4): ``("Phi_c", "Phi_cM")`` by the plunge input ``w_aT``,
     ``("Phi_cq", "Phi_cMq")`` by the pitch-rate input (the paper's Eq. (15b) already uses
     ``beta^cq`` for both), ``("psi_c", "psi_cM")`` by the gust.
 
@@ -1107,9 +1108,9 @@ def fit_indicial(
 ) -> IndicialFit:
     """Fit ``A0 + sum_i A_i exp(-beta_i tau)`` to an exact indicial function, Eq. (15).
 
-    Constraints (``aero.md`` Sect. 5): ``A0`` is the exact steady (Ackeret) value, so the static
-    limit is exact; ``A0 + sum A_i`` is the exact ``tau = 0+`` (piston) value; the poles are
-    ordered with ``beta_{i+1}/beta_i >= MIN_POLE_RATIO`` (1.5) and lie in
+    Constraints (``docs/physics.md`` Sect. 6.1): ``A0`` is the exact steady (Ackeret) value, so
+    the static limit is exact; ``A0 + sum A_i`` is the exact ``tau = 0+`` (piston) value; the
+    poles are ordered with ``beta_{i+1}/beta_i >= MIN_POLE_RATIO`` (1.5) and lie in
     ``[0.05/tau_max, MAX_BETA]``; ``|A_i| <= AMPLITUDE_BOUND_FACTOR * max|Phi - A0|``. Without
     these the fits collapse into large cancelling amplitudes for little gain in accuracy.
 
@@ -1142,7 +1143,7 @@ def fit_indicial(
         ``(l-1)``-term fit with a pole inserted, so the L2 error does not grow with ``l`` and the
         max error falls overall (not strictly from one ``l`` to the next).
     tau_max : float, optional
-        End of the fit window [semichords]; the default 40 is that of ``aero.md``.
+        End of the fit window [semichords]; default 40 (``docs/physics.md`` Sect. 6.1).
     initial_betas : tuple of float, optional
         Starting poles [1/tau] (a warm start, e.g. the ``betas`` of the fit at a neighbouring
         Mach number in a sweep); ``None`` uses the built-in cold start.
@@ -1288,7 +1289,7 @@ def fit_error_table(
 
 
 # --------------------------------------------------------------------------------------------
-# Incompressible references (aero.md Sect. 3)
+# Incompressible references (docs/physics.md Sect. 6.2)
 # --------------------------------------------------------------------------------------------
 
 

@@ -7,7 +7,7 @@ primes d/dtau,
 
 where Q is the strip-theory load of :mod:`wing_env.aero.strip`. Each indicial function
 F = A0 + sum_i A_i exp(-beta_i tau) driven by a strip input u = g0 xi + g1 xi' is realised
-with velocity inputs only (aero notes §4, form A): for every distinct pole beta the m lag
+with velocity inputs only (form A of docs/physics.md §6.4): for every distinct pole beta the m lag
 states Z' = -beta Z + xi give int exp(-beta (tau - s)) u(s) ds = G0 Z + G1 (xi - beta Z), so
 
     F * u = F(0) (G0 xi + G1 xi') - sum_i A_i beta_i [G0 Z_i + G1 (xi - beta_i Z_i)].

@@ -1,6 +1,6 @@
 """Classical lamination theory for the wall laminate: ply -> Q-bar(theta) -> A, B, D, shear.
 
-Wall axes (structure notes §1): index 1 = s (contour, hoop), 2 = y (span), 6 = sy; transverse
+Wall axes (docs/physics.md §1): index 1 = s (contour, hoop), 2 = y (span), 6 = sy; transverse
 shear 4 = (y, n) and 5 = (s, n). The ply angle theta is measured in the wall plane from +s
 toward +y, so theta = 90 deg puts the fibres along the span. Plies are stacked in n from -h/2
 (inner face) to +h/2 (outer face).

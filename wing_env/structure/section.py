@@ -1,6 +1,6 @@
 """Closed single-cell midline geometry and the one-dimensional beam stiffnesses (Appendix A).
 
-Frames (structure notes §1, docs/physics.md): x chordwise, positive aft, from mid-chord (the
+Frames (docs/physics.md §1): x chordwise, positive aft, from mid-chord (the
 reference axis); z up; y outboard. The contour coordinate s runs clockwise seen with x to the
 right and z up (aft along the top wall), n is the outward normal, r_n = z dx/ds - x dz/ds > 0.
 CAS lay-up: the local ply angle is +theta on walls above the chord plane (z > 0) and -theta
@@ -106,7 +106,7 @@ def _simpson_weights(s: np.ndarray) -> np.ndarray:
 
 
 def biconvex_midline(chord: float, depth: float, n: int = _POINTS_PER_SEGMENT) -> Midline:
-    """Two circular arcs through the leading and trailing edges (structure notes §6).
+    """Two circular arcs through the leading and trailing edges (docs/physics.md §4.1).
 
     Parameters
     ----------
@@ -213,7 +213,7 @@ class WallMaterial:
 class SectionProperties:
     """One-dimensional stiffness and inertia of the beam about its reference axis.
 
-    Strain energy per unit span (TS models, structure notes §7):
+    Strain energy per unit span (TS models, docs/physics.md §5):
     2U' = a33 th_x'^2 + 2 a37 th_x' phi' + a55 (w0' + th_x)^2 + 2 a56 (w0' + th_x) phi''
     + a66 phi''^2 + a77 phi'^2. Kinetic energy per unit span:
     2T' = b1 w0_t^2 - 2 S w0_t phi_t + I_p phi_t^2 + I_r th_x,t^2 + I_w phi_t'^2.

@@ -1,5 +1,5 @@
 # Goland wing (Goland, J. Appl. Mech. 12(4), 1945; Table 1 of Qin & Librescu 2003), given by
-# beam properties; imperial source values converted to SI in shared/physics/structure.md §9.
+# beam properties; imperial source values converted to SI (docs/physics.md §10).
 # Semispan 20 ft = 6.096 m, chord 6 ft = 1.8288 m (b = 0.9144 m, AR = L/b = 6.6667),
 # elastic axis at 33 % chord (0.34 b ahead of mid-chord), mass centre at 43 % chord.
 # Published flutter: 445-450 ft/s (135.6-137.2 m/s), 70.7 rad/s (11.25 Hz).
