@@ -32,7 +32,7 @@ __all__ = ["ALGOS", "SB3Policy", "load_hyperparameters", "train"]
 log = logging.getLogger(__name__)
 
 ALGOS = ("ppo", "sac", "td3")
-ENV_ID = "wing_env/GustAlleviation-v0"
+ENV_ID = "wing_env/GustAlleviation-v1"
 EVAL_SEED = 1_000_000  # the fixed evaluation episodes start here (disjoint from training seeds)
 _CKPT = re.compile(r"model_(\d+)_steps\.zip$")
 
@@ -177,7 +177,7 @@ def train(
     out : str or Path
         Run folder; an existing one with checkpoints is resumed to the same total.
     config : str or Path, optional
-        rl-zoo3 style YAML (default ``configs/agents/<algo>.yaml``).
+        rl-zoo3 style YAML (default: the shipped ``wing_env/configs/agents/<algo>.yaml``).
     n_envs : int, optional
         Override the config's ``n_envs``.
     eval_episodes, eval_freq, checkpoint_freq : int

@@ -139,7 +139,7 @@ from wing_env.resources import data_file
 from agents.sb3 import load_hyperparameters
 out = {"file": wing_env.__file__, "scenarios": list(scenario_names()), "steps": {}}
 for name in scenario_names():
-    env = gym.make("wing_env/GustAlleviation-v0", scenario=name)
+    env = gym.make("wing_env/GustAlleviation-v1", scenario=name)
     obs, _ = env.reset(seed=0)
     obs, reward, *_ = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
     out["steps"][name] = bool(np.isfinite(obs).all() and np.isfinite(reward))
