@@ -115,21 +115,25 @@ def test_wheel_contains_every_config_and_data_file(wheel):
     assert b"wing-env = wing_env.cli:main" in entry_points
 
 
-@pytest.mark.slow
-def test_installed_wheel_works_outside_the_repo(wheel, tmp_path):
-    venv = tmp_path / "venv"
-    _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], cwd=tmp_path)
+@pytest.fixture(scope="module")
+def venv(wheel, tmp_path_factory) -> Path:
+    """A fresh venv outside the repo with the wheel installed (no dependency downloads)."""
+    tmp = tmp_path_factory.mktemp("venv")
+    venv = tmp / "venv"
+    _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], cwd=tmp)
     py = venv / "bin" / "python"
-    site = Path(
-        _run(
-            [str(py), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"], tmp_path
-        ).stdout.strip()
-    )
+    purelib = "import sysconfig; print(sysconfig.get_path('purelib'))"
+    site = Path(_run([str(py), "-c", purelib], tmp).stdout.strip())
     # The project's dependencies, without downloading them again.
     (site / "_deps.pth").write_text(sysconfig.get_path("purelib") + "\n")
     pip = [sys.executable, "-m", "pip", "--python", str(py), "install", "-q"]
-    _run([*pip, "--no-deps", "--no-index", str(wheel)], cwd=tmp_path)
+    _run([*pip, "--no-deps", "--no-index", str(wheel)], cwd=tmp)
+    return venv
 
+
+@pytest.mark.slow
+def test_installed_wheel_works_outside_the_repo(venv, tmp_path):
+    py = venv / "bin" / "python"
     work = tmp_path / "work"  # a folder outside the repo, with no configs/ in it
     work.mkdir()
     check = r"""
@@ -137,7 +141,9 @@ import json, gymnasium as gym, numpy as np, wing_env
 from wing_env.envs import scenario_names
 from wing_env.resources import data_file
 from agents.sb3 import load_hyperparameters
-out = {"file": wing_env.__file__, "scenarios": list(scenario_names()), "steps": {}}
+import agents.sb3
+out = {"file": wing_env.__file__, "agents": agents.sb3.__file__, "steps": {}}
+out["scenarios"] = list(scenario_names())
 for name in scenario_names():
     env = gym.make("wing_env/GustAlleviation-v1", scenario=name)
     obs, _ = env.reset(seed=0)
@@ -149,7 +155,8 @@ out["ppo_n_envs"] = load_hyperparameters("ppo")["n_envs"]
 print(json.dumps(out))
 """
     res = json.loads(_run([str(py), "-c", check], cwd=work).stdout.splitlines()[-1])
-    assert Path(res["file"]).resolve().is_relative_to(venv.resolve()), res["file"]
+    for key in ("file", "agents"):  # the wheel's copy, not the editable checkout
+        assert Path(res[key]).resolve().is_relative_to(venv.resolve()), res[key]
     assert set(res["scenarios"]) >= {"gust", "boom", "turbulence", "mixed", "saturated"}
     assert all(res["steps"].values()) and set(res["steps"]) == set(res["scenarios"])
     assert res["table4"] > 10 and res["ppo_n_envs"] >= 1
@@ -164,3 +171,11 @@ print(json.dumps(out))
     results = json.loads((work / "reports" / "wheel" / "results.json").read_text())
     controllers = {r["controller"] for r in results["results"]}
     assert {"openloop", "lqr", "clairvoyant"} <= controllers
+
+
+@pytest.mark.slow
+def test_installed_wheel_reproduces_the_paper_report(venv, tmp_path):
+    """``wing-env reproduce`` reads the published data and the Goland wing from the package."""
+    _run([str(venv / "bin" / "wing-env"), "reproduce", "--quick", "--out", "rep"], tmp_path, 600)
+    report = (tmp_path / "rep" / "report.md").read_text()
+    assert "Table 4" in report and "Goland" in report
