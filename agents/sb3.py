@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 __all__ = ["ALGOS", "SB3Policy", "load_hyperparameters", "train"]
 
@@ -63,25 +62,13 @@ def _parse_policy_kwargs(text: str) -> dict[str, Any]:
 
 
 def load_hyperparameters(algo: str, path: str | Path | None = None) -> dict[str, Any]:
-    """The env id's block of ``configs/agents/<algo>.yaml`` (rl-zoo3 format), validated."""
-    _algo_class(algo)
-    path = Path(path) if path else _ROOT / "configs" / "agents" / f"{algo}.yaml"
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ValueError(f"agent config {path}: cannot read ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f"agent config {path}: invalid YAML ({exc})") from None
-    if not isinstance(data, dict) or ENV_ID not in data:
-        raise ValueError(f"agent config {path}: needs a block for {ENV_ID!r}")
-    hp = dict(data[ENV_ID])
-    for key, kind in (("n_envs", int), ("n_timesteps", float)):
-        if key not in hp or not isinstance(hp[key], (int, float)) or hp[key] < 1:
-            raise ValueError(f"agent config {path}: {key} = {hp.get(key)!r}: must be >= 1")
-        hp[key] = kind(hp[key])
-    if isinstance(hp.get("policy_kwargs"), str):
-        hp["policy_kwargs"] = _parse_policy_kwargs(hp["policy_kwargs"])
-    return hp
+    """The env id's block of ``configs/agents/<algo>.yaml`` (rl-zoo3 format), validated.
+
+    See :func:`agents.hyperparams.load_hyperparameters` (errors are ``ConfigError``).
+    """
+    from agents.hyperparams import load_hyperparameters as load
+
+    return load(algo, path)
 
 
 def _atomic_save(save, path: Path) -> None:

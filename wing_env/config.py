@@ -13,8 +13,17 @@ import math
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
+
+from wing_env.config_core import (
+    Block,
+    ConfigError,
+    apply_overrides_to,
+    format_validation_error,
+    read_yaml_mapping,
+    set_dotted,
+    validate_block,
+)
 
 __all__ = [
     "MACH_MIN_SUPERSONIC",
@@ -44,17 +53,7 @@ StructuralModel = Literal["WR+TS", "WR+NTS", "FW+TS", "FW+NTS"]
 AeroTheory = Literal["supersonic", "incompressible", "piston"]
 
 
-class ConfigError(ValueError):
-    """A configuration value is invalid; the message names the key, the value and the range."""
-
-
-class _Block(BaseModel):
-    model_config = ConfigDict(
-        extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False
-    )
-
-
-class MaterialConfig(_Block):
+class MaterialConfig(Block):
     """Orthotropic ply material (in material axes; 1 = fibre direction)."""
 
     E11: float = Field(206.8e9, gt=0, le=1e13, description="fibre-direction modulus [Pa]")
@@ -75,7 +74,7 @@ class MaterialConfig(_Block):
         return self
 
 
-class WingGeometryConfig(_Block):
+class WingGeometryConfig(Block):
     """Wing planform and cross-section (midline dimensions, Table 2 footnote a)."""
 
     chord: float = Field(0.757, gt=0, le=100, description="midline chord 2b [m]")
@@ -125,7 +124,7 @@ class WingGeometryConfig(_Block):
         return math.radians(self.sweep_deg)
 
 
-class BeamPropertiesConfig(_Block):
+class BeamPropertiesConfig(Block):
     """A wing given by beam properties instead of a laminate (e.g. the Goland wing).
 
     The reference axis is the elastic axis, at ``elastic_axis_offset`` aft of mid-chord. Strain
@@ -171,7 +170,7 @@ class BeamPropertiesConfig(_Block):
         return self
 
 
-class StructureConfig(_Block):
+class StructureConfig(Block):
     """Beam model variant and its Extended Galerkin discretisation."""
 
     model: StructuralModel = Field(
@@ -187,7 +186,7 @@ class StructureConfig(_Block):
     )
 
 
-class FlightConfig(_Block):
+class FlightConfig(Block):
     """Flight condition: normal Mach number and the atmosphere."""
 
     mach_normal: float = Field(2.5, gt=0.0, le=20.0, description="(M_Flight)_n = U_n/a [-]")
@@ -200,7 +199,7 @@ class FlightConfig(_Block):
         return self.mach_normal * self.speed_of_sound
 
 
-class AeroConfig(_Block):
+class AeroConfig(Block):
     """Aerodynamic theory and its indicial-function approximation."""
 
     theory: AeroTheory = Field("supersonic", description="indicial-function theory")
@@ -214,7 +213,7 @@ class AeroConfig(_Block):
     )
 
 
-class GustConfig(_Block):
+class GustConfig(Block):
     """Sharp-edged gust, Eq. (16): w_G = V_G H(t) (optionally of finite length)."""
 
     velocity: float = Field(15.0, ge=-200.0, le=200.0, description="V_G, upward positive [m/s]")
@@ -223,7 +222,7 @@ class GustConfig(_Block):
     )
 
 
-class BoomConfig(_Block):
+class BoomConfig(Block):
     """Sonic-boom / blast N-wave, Eq. (18)."""
 
     pressure_hat: float = Field(
@@ -233,7 +232,7 @@ class BoomConfig(_Block):
     r: float = Field(2.0, ge=1.0, le=2.0, description="pulse length factor r (1 blast, 2 boom)")
 
 
-class ControlConfig(_Block):
+class ControlConfig(Block):
     """Spanwise band of the trailing-edge actuator's distributed twist moment (and lift)."""
 
     span_start: float = Field(0.5, ge=0.0, lt=1.0, description="band start, eta = y/L [-]")
@@ -248,7 +247,7 @@ class ControlConfig(_Block):
         return self
 
 
-class WingConfig(_Block):
+class WingConfig(Block):
     """The whole configuration: structure, flight condition, aerodynamics and loads."""
 
     material: MaterialConfig = MaterialConfig()
@@ -295,116 +294,28 @@ class WingConfig(_Block):
         """Return a validated copy with dotted-key updates, e.g. ``{"wing.aspect_ratio": 7}``."""
         data = self.model_dump()
         for key, value in updates.items():
-            _set_dotted(data, key, value)
-        return _validate(data, "updates")
-
-
-_RANGE_KEYS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
-
-
-def format_validation_error(err: dict[str, Any], prefix: str = "") -> str:
-    """One line for one pydantic error: ``key = value: message (allowed: range)``."""
-    loc = ".".join(str(p) for p in err.get("loc", ()) if not str(p).startswith("function-"))
-    key = f"{prefix}{loc}" if loc else prefix.rstrip(".") or "config"
-    etype = err.get("type", "")
-    if etype == "extra_forbidden":
-        return f"{key}: unknown key"
-    if etype == "missing":
-        return f"{key}: missing required key"
-    msg = err.get("msg", "invalid value")
-    msg = msg.removeprefix("Value error, ")
-    ctx = err.get("ctx") or {}
-    bounds = [f"{sym} {ctx[k]}" for k, sym in _RANGE_KEYS if k in ctx]
-    value = err.get("input")
-    if etype == "value_error" and "=" in msg.split(":")[0]:
-        return f"{key}.{msg}" if loc else msg
-    text = f"{key} = {value!r}: {msg}"
-    if bounds:
-        text += f" (allowed: {' and '.join(bounds)})"
-    return text
-
-
-def _raise_config_error(exc: ValidationError, source: str = "") -> None:
-    lines = [format_validation_error(e) for e in exc.errors()]
-    where = f" in {source}" if source else ""
-    raise ConfigError(f"config error{where}: " + "; ".join(lines)) from None
-
-
-def _validate(data: dict[str, Any], source: str = "") -> WingConfig:
-    try:
-        return WingConfig.model_validate(data)
-    except ValidationError as exc:
-        _raise_config_error(exc, source)
-    raise AssertionError("unreachable")  # pragma: no cover
-
-
-def _set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
-    parts = dotted.split(".")
-    if not all(parts):
-        raise ConfigError(f"config error: bad key {dotted!r} (expected dotted.key=value)")
-    node = data
-    for part in parts[:-1]:
-        child = node.get(part)
-        if child is None:
-            child = {}
-            node[part] = child
-        if not isinstance(child, dict):
-            raise ConfigError(f"config error: {dotted}: {part!r} is not a block")
-        node = child
-    node[parts[-1]] = value
+            set_dotted(data, key, value)
+        return validate_block(WingConfig, data, source="updates")
 
 
 def apply_overrides(config: WingConfig, overrides: list[str] | tuple[str, ...]) -> WingConfig:
-    """Apply ``dotted.key=value`` overrides (values parsed as YAML) and re-validate.
+    """Apply ``dotted.key=value`` overrides (values parsed as strict YAML) and re-validate.
 
     Parameters
     ----------
     config : WingConfig
         Base configuration (not modified).
     overrides : list of str
-        Items ``a.b=v``; ``v`` is parsed with YAML (``7``, ``0.5``, ``WR+TS``, ``null``).
+        Items ``a.b=v``; ``v`` is parsed by the strict YAML reader of
+        :mod:`wing_env.config_core` (``7``, ``0.5``, ``1e-3``, ``WR+TS``, ``null``); a quoted
+        ``'"2.5"'`` is a string, so it is an error for a numeric key.
 
     Returns
     -------
     WingConfig
         The validated new configuration.
     """
-    data = config.model_dump()
-    for item in overrides:
-        if "=" not in item:
-            raise ConfigError(f"config error: --set {item!r}: expected dotted.key=value")
-        key, raw = item.split("=", 1)
-        key = key.strip()
-        try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError as exc:
-            msg = " ".join(str(exc).split())
-            raise ConfigError(f"config error: {key} = {raw!r}: not a valid value ({msg})") from None
-        _set_dotted(data, key, value)
-    return _validate(data, "overrides")
-
-
-def read_yaml_mapping(path: str | Path, what: str = "config") -> dict[str, Any]:
-    """Read a YAML file whose top level is a mapping (empty file: ``{}``).
-
-    Raises
-    ------
-    ConfigError
-        Unreadable file, invalid YAML or a top level that is not a mapping.
-    """
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise ConfigError(f"{what} error: cannot read {path}: {exc.strerror}") from None
-    try:
-        loaded = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{what} error in {path}: invalid YAML: {exc}") from None
-    if loaded is None:
-        return {}
-    if not isinstance(loaded, dict):
-        raise ConfigError(f"{what} error in {path}: top level must be a mapping of blocks")
-    return loaded
+    return apply_overrides_to(WingConfig, config, overrides)
 
 
 def load_config(path: str | Path | None = None, overrides: list[str] | None = None) -> WingConfig:
@@ -432,7 +343,7 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
     if path is not None:
         source = str(path)
         data = read_yaml_mapping(path)
-    config = _validate(data, source)
+    config = validate_block(WingConfig, data, source=source)
     if overrides:
         config = apply_overrides(config, overrides)
     return config

@@ -44,7 +44,7 @@ def test_overrides():
     [
         (
             "actuator.max_deflection_deg=90",
-            r"actuator\.max_deflection_deg = 90: .*\(allowed: > 0\.0 and <= 45\.0\)",
+            r"actuator\.max_deflection_deg = 90: .*\(allowed: > 0 and <= 45\)",
         ),
         ("events.gust.velocity=[25, 5]", r"events\.gust\.velocity = \[25\.0, 5\.0\]: low must"),
         ("events.gust.velocity=[-5, 5]", r"events\.gust\.velocity = .*allowed range >= 0"),
@@ -69,7 +69,7 @@ def test_unknown_scenario_and_files():
         load_scenario("storm")
     with pytest.raises(ConfigError, match="cannot read"):
         load_scenario("/nonexistent/storm.yaml")
-    with pytest.raises(ConfigError, match="expected 'dotted.key=value'"):
+    with pytest.raises(ConfigError, match="override 'dt': expected dotted.key=value"):
         load_scenario("gust", ["dt"])
 
 

@@ -18,13 +18,20 @@ The shipped scenarios live in ``configs/scenarios/*.yaml`` (:func:`scenario_name
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, field_validator, model_validator
 
-from wing_env.config import ConfigError, format_validation_error, read_yaml_mapping
+from wing_env.config_core import (
+    Block,
+    ConfigError,
+    apply_overrides_to,
+    read_yaml_mapping,
+    short_repr,
+    validate_block,
+)
 
 __all__ = [
     "SCENARIO_DIR",
@@ -50,12 +57,11 @@ SCENARIO_DIR = Path(__file__).resolve().parents[2] / "configs" / "scenarios"
 #: of a 64-bit integer per event).
 MAX_EVENTS_PER_KIND = 20
 
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+_PATH_SEP = re.compile(r"[/\\]")
+
 ActuatorModel = Literal["moment", "flap"]
 TurbulenceSpectrum = Literal["dryden", "von_karman"]
-
-
-class _Block(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
 
 
 def _ordered(name: str, pair: tuple[float, float]) -> None:
@@ -80,7 +86,7 @@ def _check_pair(
     _ordered(name, pair)
 
 
-class MachRange(_Block):
+class MachRange(Block):
     """Normal Mach number drawn per episode from the grid low, low + step, ..., <= high."""
 
     low: float = Field(gt=1.0, le=20.0, description="lowest normal Mach number [-]")
@@ -104,7 +110,7 @@ class MachRange(_Block):
         return tuple(round(self.low + k * self.step, 10) for k in range(n + 1))
 
 
-class ActuatorConfig(_Block):
+class ActuatorConfig(Block):
     """Trailing-edge flap that sets the actuator's authority (docs/env.md, "Actuator")."""
 
     model: ActuatorModel = Field(
@@ -129,7 +135,7 @@ class ActuatorConfig(_Block):
         return math.radians(self.max_deflection_deg)
 
 
-class GustEvents(_Block):
+class GustEvents(Block):
     """Sharp-edged gusts, Eq. (16): w_G = V_G [H(t - t_0) - H(t - t_0 - t_g)]."""
 
     count: tuple[int, int] = Field((1, 1), description="[min, max] gusts per episode")
@@ -154,7 +160,7 @@ class GustEvents(_Block):
         return self
 
 
-class BoomEvents(_Block):
+class BoomEvents(Block):
     """Sonic-boom / blast N-waves, Eq. (18): L_b = P_m (1 - tau/tau_p) on [0, r tau_p)."""
 
     count: tuple[int, int] = Field((0, 0), description="[min, max] N-waves per episode")
@@ -180,7 +186,7 @@ class BoomEvents(_Block):
         return self
 
 
-class TurbulenceEvents(_Block):
+class TurbulenceEvents(Block):
     """Continuous vertical turbulence: a Dryden or von Karman shaping filter on white noise."""
 
     probability: float = Field(
@@ -200,7 +206,7 @@ class TurbulenceEvents(_Block):
         return self
 
 
-class EventsConfig(_Block):
+class EventsConfig(Block):
     """The random event schedule of an episode."""
 
     gust: GustEvents = GustEvents()
@@ -208,7 +214,7 @@ class EventsConfig(_Block):
     turbulence: TurbulenceEvents = TurbulenceEvents()
 
 
-class RewardConfig(_Block):
+class RewardConfig(Block):
     """Reward r = -(q_w (w_tip/w_ref)^2 + q_phi (phi_tip/phi_ref)^2 + r_u a^2)."""
 
     q_w: float = Field(1.0, ge=0.0, le=1e6, description="weight of the tip deflection [-]")
@@ -219,7 +225,7 @@ class RewardConfig(_Block):
     )
 
 
-class FailureConfig(_Block):
+class FailureConfig(Block):
     """Structural failure: |tip deflection| above a limit terminates the episode."""
 
     tip_deflection: float | None = Field(
@@ -230,7 +236,7 @@ class FailureConfig(_Block):
     )
 
 
-class ObservationConfig(_Block):
+class ObservationConfig(Block):
     """Observation options."""
 
     noise_std: float = Field(
@@ -243,7 +249,7 @@ class ObservationConfig(_Block):
     )
 
 
-class ScenarioConfig(_Block):
+class ScenarioConfig(Block):
     """A whole scenario (see the module docstring and ``configs/scenarios``)."""
 
     name: str = Field("custom", description="scenario name")
@@ -258,6 +264,16 @@ class ScenarioConfig(_Block):
     reward: RewardConfig = RewardConfig()
     failure: FailureConfig = FailureConfig()
     observation: ObservationConfig = ObservationConfig()
+
+    @field_validator("name", "description")
+    @classmethod
+    def _one_line(cls, text: str, info) -> str:  # noqa: ANN001 (pydantic's ValidationInfo)
+        limit = 64 if info.field_name == "name" else 500
+        if len(text) > limit or _CONTROL.search(text):
+            raise ValueError(f"must be at most {limit} characters without control characters")
+        if info.field_name == "name" and (not text.strip() or _PATH_SEP.search(text)):
+            raise ValueError("must be a non-blank name without a slash or backslash")
+        return text
 
     @model_validator(mode="after")
     def _consistent(self) -> ScenarioConfig:
@@ -284,88 +300,9 @@ class ScenarioConfig(_Block):
         return int(round(self.duration / self.dt))
 
 
-def _block_of(model: type[BaseModel], path: tuple[Any, ...]) -> type[BaseModel] | None:
-    """The block (pydantic model class) reached by following the keys of ``path``."""
-    current: Any = model
-    for part in path:
-        fields = getattr(current, "model_fields", None)
-        if fields is None or part not in fields:
-            return None
-        ann = fields[part].annotation
-        sub = getattr(ann, "__args__", None)
-        if sub:  # Optional[Block]
-            ann = next((a for a in sub if isinstance(a, type) and issubclass(a, BaseModel)), ann)
-        current = ann
-    return current if hasattr(current, "model_fields") else None
-
-
-def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str] | None:
-    """Allowed keys of the block that holds ``loc`` (for unknown-key messages)."""
-    block = _block_of(model, loc[:-1])
-    return sorted(block.model_fields) if block is not None else None
-
-
-_BOUND_SYMBOLS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
-
-
-def _field_bounds(model: type[BaseModel], loc: tuple[Any, ...]) -> str | None:
-    """All numeric bounds of the field at ``loc``, e.g. ``> 0.0 and <= 45.0``."""
-    block = _block_of(model, loc[:-1])
-    if block is None or loc[-1] not in block.model_fields:
-        return None
-    parts = []
-    for meta in block.model_fields[loc[-1]].metadata:
-        for attr, sym in _BOUND_SYMBOLS:
-            value = getattr(meta, attr, None)
-            if value is not None:
-                parts.append(f"{sym} {float(value)}")
-    return " and ".join(parts) or None
-
-
-def _raise(exc: ValidationError, source: str) -> None:
-    lines = []
-    for err in exc.errors():
-        text = format_validation_error(err)
-        loc = tuple(err.get("loc", ()))
-        if "(allowed: " in text and loc:
-            bounds = _field_bounds(ScenarioConfig, loc)
-            if bounds:
-                text = text[: text.rindex("(allowed: ")] + f"(allowed: {bounds})"
-        if err.get("type") == "extra_forbidden":
-            allowed = _allowed_keys(ScenarioConfig, tuple(err.get("loc", ())))
-            if allowed:
-                text += f" (allowed: {', '.join(allowed)})"
-        lines.append(text)
-    where = f" in {source}" if source else ""
-    raise ConfigError(f"scenario error{where}: " + "; ".join(lines)) from None
-
-
-def _validate(data: dict[str, Any], source: str) -> ScenarioConfig:
-    try:
-        return ScenarioConfig.model_validate(data)
-    except ValidationError as exc:
-        _raise(exc, source)
-    raise AssertionError("unreachable")  # pragma: no cover
-
-
 def scenario_names() -> tuple[str, ...]:
     """Names of the shipped scenarios (``configs/scenarios/<name>.yaml``)."""
     return tuple(sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml")))
-
-
-def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
-    parts = dotted.split(".")
-    if not all(parts):
-        raise ConfigError(f"scenario error: bad key {dotted!r} (expected dotted.key=value)")
-    node = data
-    for part in parts[:-1]:
-        child = node.setdefault(part, {})
-        if child is None:
-            child = node[part] = {}
-        if not isinstance(child, dict):
-            raise ConfigError(f"scenario error: {dotted}: {part!r} is not a block")
-        node = child
-    node[parts[-1]] = value
 
 
 def apply_scenario_overrides(
@@ -385,19 +322,7 @@ def apply_scenario_overrides(
     ScenarioConfig
         The validated new scenario.
     """
-    data = scenario.model_dump()
-    for item in overrides:
-        if not isinstance(item, str) or "=" not in item:
-            raise ConfigError(f"scenario error: override {item!r}: expected 'dotted.key=value'")
-        key, raw = item.split("=", 1)
-        try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError as exc:
-            raise ConfigError(
-                f"scenario error: {key.strip()} = {raw!r}: not a valid value ({exc})"
-            ) from None
-        _set(data, key.strip(), value)
-    return _validate(data, "overrides")
+    return apply_overrides_to(ScenarioConfig, scenario, overrides, "scenario")
 
 
 def load_scenario(
@@ -431,13 +356,13 @@ def load_scenario(
             names = scenario_names()
             if str(scenario) not in names:
                 raise ConfigError(
-                    f"scenario = {str(scenario)!r}: unknown; allowed: {', '.join(names)} "
-                    "(or a path to a .yaml file)"
+                    f"scenario = {short_repr(str(scenario))}: unknown; allowed: "
+                    f"{', '.join(names)} (or a path to a .yaml file)"
                 )
             path = SCENARIO_DIR / f"{scenario}.yaml"
         data = read_yaml_mapping(path, "scenario")
         data.setdefault("name", path.stem)
-        cfg = _validate(data, str(path))
+        cfg = validate_block(ScenarioConfig, data, what="scenario", source=str(path))
     if overrides:
         cfg = apply_scenario_overrides(cfg, tuple(overrides))
     return cfg
