@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import Controller, OpenLoop
+from wing_env.config import ConfigError
 
 __all__ = [
     "CONTROLLERS",
@@ -82,11 +83,11 @@ def make_controller(name: str, env: Any, model: str | None = None) -> Controller
         return cls(env)
     if name in ("ppo", "sac", "td3"):
         if model is None:
-            raise ValueError(f"controller = {name}: needs --model (a trained run folder)")
+            raise ConfigError(f"controller = {name}: needs --model (a trained run folder)")
         from agents.sb3 import SB3Policy
 
         return SB3Policy(model, algo=name)
-    raise ValueError(f"controller = {name!r}: allowed {', '.join(CONTROLLERS)}")
+    raise ConfigError(f"controller = {name!r}: allowed {', '.join(CONTROLLERS)}")
 
 
 def run_episode(env: Any, controller: Controller, seed: int) -> dict[str, Any]:
@@ -268,9 +269,9 @@ def evaluate(
     names = list(dict.fromkeys(["openloop", *controllers, "clairvoyant"]))
     for name in names:
         if name not in CONTROLLERS:
-            raise ValueError(f"controller = {name!r}: allowed {', '.join(CONTROLLERS)}")
+            raise ConfigError(f"controller = {name!r}: allowed {', '.join(CONTROLLERS)}")
     if episodes < 1:
-        raise ValueError(f"episodes = {episodes}: must be >= 1")
+        raise ConfigError(f"episodes = {episodes}: must be >= 1")
     models = models or {}
     kw = tuple(sorted((env_kwargs or {}).items()))
     tasks = [

@@ -12,6 +12,8 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
+from wing_env.config import ConfigError
+
 __all__ = ["LocalExecutor", "RayExecutor", "make_executor"]
 
 
@@ -37,7 +39,7 @@ class LocalExecutor:
 
     def __init__(self, workers: int | None = 1) -> None:
         if workers is not None and workers < 1:
-            raise ValueError(f"workers = {workers}: must be >= 1")
+            raise ConfigError(f"workers = {workers}: must be >= 1")
         self.workers = workers or os.cpu_count() or 1
 
     def map(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> list[Any]:
@@ -66,7 +68,7 @@ class RayExecutor:
         try:
             import ray
         except ImportError:
-            raise ValueError(
+            raise ConfigError(
                 "backend = ray: the ray package is not installed (pip install 'wing-env[ray]')"
             ) from None
         self._ray = ray
@@ -99,4 +101,4 @@ def make_executor(
         return LocalExecutor(workers)
     if backend == "ray":
         return RayExecutor(address, workers)
-    raise ValueError(f"backend = {backend!r}: allowed local, ray")
+    raise ConfigError(f"backend = {backend!r}: allowed local, ray")

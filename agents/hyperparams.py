@@ -25,6 +25,7 @@ from wing_env.config_core import (
     Block,
     ConfigError,
     read_yaml_mapping,
+    short_path,
     short_repr,
     validate_block,
 )
@@ -50,8 +51,8 @@ Width = Annotated[int, Field(ge=1, le=4096)]
 class PolicyKwargs(Block):
     """The literal ``policy_kwargs`` of an SB3 ``MlpPolicy``."""
 
-    net_arch: tuple[Width, ...] | dict[Literal["pi", "vf", "qf"], tuple[Width, ...]] | None = (
-        Field(None, description="hidden layer widths (or per network: pi, vf, qf)")
+    net_arch: tuple[Width, ...] | dict[Literal["pi", "vf", "qf"], tuple[Width, ...]] | None = Field(
+        None, description="hidden layer widths (or per network: pi, vf, qf)"
     )
     log_std_init: float = Field(0.0, ge=-20.0, le=5.0, description="initial log std (PPO)")
     ortho_init: bool = Field(True, description="orthogonal initialisation (PPO)")
@@ -74,7 +75,7 @@ class PolicyKwargs(Block):
 
 class _Common(Block):
     n_envs: int = Field(ge=1, le=1024, description="parallel training envs [-]")
-    n_timesteps: int | float = Field(ge=1, le=1e12, description="total env steps [-]")
+    n_timesteps: float = Field(ge=1, le=1e12, description="total env steps (a whole number) [-]")
     policy: Literal["MlpPolicy"] = Field("MlpPolicy", description="SB3 policy class")
     normalize: bool = Field(True, description="VecNormalize observations and rewards")
     policy_kwargs: PolicyKwargs | None = Field(None, description="'dict(...)' string")
@@ -87,7 +88,7 @@ class _Common(Block):
 
     @field_validator("n_timesteps")
     @classmethod
-    def _whole(cls, value: int | float) -> int:
+    def _whole(cls, value: float) -> int:
         if value != int(value):
             raise ValueError("must be a whole number of steps")
         return int(value)
@@ -221,7 +222,7 @@ def load_hyperparameters(algo: str, path: str | Path | None = None) -> dict[str,
     root = Path(__file__).resolve().parents[1]
     path = Path(path) if path else root / "configs" / "agents" / f"{algo}.yaml"
     data = read_yaml_mapping(path, "agent config")
-    where = f"agent config error in {short_repr(str(path), 120)}"
+    where = f"agent config error in {short_path(path)}"
     if ENV_ID not in data:
         raise ConfigError(f"{where}: needs a block for {ENV_ID!r}")
     block = data[ENV_ID]

@@ -1,7 +1,12 @@
 """``wing-env`` command line: parses, calls the library, prints. No model logic here.
 
-User errors (bad config, bad option) print one line ``wing-env: error: ...`` on stderr and exit
-with status 2; ``--json`` prints machine-readable results on stdout.
+User errors print one line ``wing-env: error: ...`` on stderr (naming the option or key, the
+value and the allowed range) and exit with status 2: argparse's own errors, every option
+checked here before any work starts (strict numbers: ``0x10``, ``1_000``, ``inf`` or ``nan`` are
+not numbers; counts are integers with a range; output files must be writable regular files in
+an existing folder), and :class:`~wing_env.config.ConfigError`, which the library raises for
+invalid user input. Anything else escaping the library is a bug: a traceback, exit status 1.
+``--json`` prints machine-readable results on stdout.
 """
 
 from __future__ import annotations
@@ -10,30 +15,196 @@ import argparse
 import json
 import logging
 import math
+import os
+import re
+import stat
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from wing_env.config import ConfigError, WingConfig, load_config
+from wing_env.config_core import short_repr
 
 __all__ = ["main"]
 
 log = logging.getLogger("wing_env")
 
+#: Largest seed accepted (seeds seed + i must stay below 2**32 for NumPy's legacy seeding).
+MAX_SEED = 2**31 - 1
 
-class UserError(Exception):
-    """An error caused by the user's input: reported in one line, no traceback."""
+
+class UserError(ConfigError):
+    """An error in a command-line option: reported in one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line (no usage block) with exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"wing-env: error: {' '.join(message.split())}\n")
 
 
 def _config(args: argparse.Namespace) -> WingConfig:
     return load_config(args.config, args.set or [])
 
 
-def _float_list(text: str, name: str) -> list[float]:
+# --------------------------------------------------------------------------- option types
+
+_INT_RE = re.compile(r"[-+]?[0-9]{1,30}")
+_FLOAT_RE = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]{1,4})?")
+
+
+def _range_text(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) -> str:
+    def fmt(v: float) -> str:
+        return str(v) if isinstance(v, int) else f"{v:g}"
+
+    parts = []
+    if lo is not None:
+        parts.append(f"{'>' if lo_open else '>='} {fmt(lo)}")
+    if hi is not None:
+        parts.append(f"{'<' if hi_open else '<='} {fmt(hi)}")
+    return " and ".join(parts)
+
+
+def _number(
+    kind: str,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> Callable[[str], float | int]:
+    """An argparse type: a strict decimal integer (``kind="int"``) or finite float in range."""
+    word = "an integer" if kind == "int" else "a finite number"
+    allowed = f"{word} {_range_text(lo, hi, lo_open, hi_open)}".strip()
+
+    def parse(text: str) -> float | int:
+        text = text.strip()
+        rx = _INT_RE if kind == "int" else _FLOAT_RE
+        value: float | int
+        if not rx.fullmatch(text):
+            raise argparse.ArgumentTypeError(f"{short_repr(text)}: expected {allowed}")
+        value = int(text) if kind == "int" else float(text)
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{short_repr(text)}: expected {allowed}")
+        low_bad = lo is not None and (value <= lo if lo_open else value < lo)
+        high_bad = hi is not None and (value >= hi if hi_open else value > hi)
+        if low_bad or high_bad:
+            raise argparse.ArgumentTypeError(f"{short_repr(text)}: expected {allowed}")
+        return value
+
+    parse.__name__ = kind
+    return parse
+
+
+_SEED = _number("int", 0, MAX_SEED)
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,63}")
+
+
+def _name(text: str) -> str:
+    """An argparse type: a report name (one path component, 1-64 plain characters)."""
+    if not _NAME_RE.fullmatch(text) or text in (".", ".."):
+        raise argparse.ArgumentTypeError(
+            f"{short_repr(text)}: expected 1-64 characters of A-Z a-z 0-9 . _ + - "
+            "(starting with a letter or digit)"
+        )
+    return text
+
+
+def _output_file(option: str, plot: bool = False) -> Callable[[str], Path]:
+    """An argparse type: a plain output file that can be written (checked before any work).
+
+    The path must not be a folder, a special file or a symbolic link (an existing regular file
+    is replaced), its folder must exist and be writable, and a plot's suffix must be a format
+    matplotlib writes.
+    """
+
+    def parse(text: str) -> Path:
+        shown = short_repr(text, 120)
+        if not text or "\0" in text or len(text) > 4096:
+            raise argparse.ArgumentTypeError(f"{shown}: expected a file path")
+        path = Path(text)
+        try:
+            st = path.lstat()
+        except FileNotFoundError:
+            st = None
+        except OSError as exc:
+            raise argparse.ArgumentTypeError(f"{shown}: cannot use ({exc.strerror})") from None
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            what = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+            if stat.S_ISLNK(st.st_mode):
+                what = "a symbolic link"
+            raise argparse.ArgumentTypeError(f"{shown}: is {what}; expected a file path")
+        parent = path.parent
+        try:
+            pst = parent.stat()
+        except OSError as exc:
+            raise argparse.ArgumentTypeError(
+                f"{shown}: its folder {short_repr(str(parent), 80)} cannot be used ({exc.strerror})"
+            ) from None
+        if not stat.S_ISDIR(pst.st_mode):
+            raise argparse.ArgumentTypeError(f"{shown}: {str(parent)!r} is not a folder")
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise argparse.ArgumentTypeError(f"{shown}: folder {str(parent)!r} is not writable")
+        if plot and path.suffix:
+            from matplotlib.backend_bases import FigureCanvasBase
+
+            formats = sorted(FigureCanvasBase.get_supported_filetypes())
+            if path.suffix[1:].lower() not in formats:
+                raise argparse.ArgumentTypeError(
+                    f"{shown}: unknown plot format {path.suffix!r}; allowed: {', '.join(formats)}"
+                )
+        return path
+
+    parse.__name__ = "file"
+    return parse
+
+
+def _float_list(
+    text: str, name: str, lo: float | None = None, hi: float | None = None, max_len: int = 200
+) -> list[float]:
+    parse = _number("float", lo, hi)
+    items = [v for v in text.split(",") if v.strip()]
+    if not items or len(items) > max_len:
+        raise UserError(
+            f"{name} = {short_repr(text)}: expected 1 to {max_len} comma-separated numbers"
+        )
     try:
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise UserError(f"{name} = {text!r}: expected comma-separated numbers") from None
+        return [float(parse(v)) for v in items]
+    except argparse.ArgumentTypeError as exc:
+        raise UserError(f"{name} = {short_repr(text)}: item {exc}") from None
+
+
+def _names(text: str, name: str, allowed: Sequence[str], max_len: int = 20) -> list[str]:
+    items = list(dict.fromkeys(v.strip() for v in text.split(",") if v.strip()))
+    bad = [v for v in items if v not in allowed]
+    if not items or bad or len(items) > max_len:
+        what = f"unknown {short_repr(bad[0])}" if bad else "expected at least one"
+        raise UserError(f"{name} = {short_repr(text)}: {what}; allowed: {', '.join(allowed)}")
+    return items
+
+
+def _check_scenarios(names: Sequence[str]) -> None:
+    """Load each scenario once (a ConfigError names the bad one) before any work starts."""
+    from wing_env.envs.scenario import load_scenario
+
+    for name in names:
+        load_scenario(name)
+
+
+def _available_memory() -> float:
+    """Memory available to this process [bytes] (MemAvailable; physical memory otherwise)."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return 8.0 * 2**30
 
 
 def _print_json(payload: Any) -> None:
@@ -111,15 +282,25 @@ def cmd_divergence(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Largest divergence table computed in one call (cells).
+MAX_TABLE_CELLS = 2000
+
+
 def cmd_divergence_table(args: argparse.Namespace) -> int:
     """A whole divergence table in one call (section once per ply angle, beam once per cell)."""
     from wing_env.report.tables import divergence_table
 
     cfg = _config(args)
-    plies = _float_list(args.ply_angles, "--ply-angles")
-    ars = _float_list(args.aspect_ratios, "--aspect-ratios")
-    sweeps = _float_list(args.sweeps, "--sweeps")
-    models = [m.strip() for m in args.models.split(",") if m.strip()]
+    plies = _float_list(args.ply_angles, "--ply-angles", -180.0, 180.0)
+    ars = _float_list(args.aspect_ratios, "--aspect-ratios", 0.5, 100.0)
+    sweeps = _float_list(args.sweeps, "--sweeps", -75.0, 75.0)
+    models = _names(args.models, "--models", ("WR+TS", "WR+NTS", "FW+TS", "FW+NTS"))
+    cells = len(plies) * len(ars) * len(sweeps) * len(models)
+    if cells > MAX_TABLE_CELLS:
+        raise UserError(
+            f"--ply-angles x --aspect-ratios x --sweeps x --models = {cells} cells: allowed "
+            f"at most {MAX_TABLE_CELLS}"
+        )
     rows = divergence_table(cfg, plies, ars, models, sweeps)
     if args.json:
         _print_json({"rows": rows})
@@ -141,15 +322,16 @@ def cmd_flutter(args: argparse.Namespace) -> int:
     incompressible = cfg.aero.theory == "incompressible"
     if incompressible:
         lo, hi = args.speed_min, args.speed_max
-        if not 0 < lo < hi:
-            raise UserError(f"--speed-min/--speed-max = {lo}/{hi}: need 0 < min < max [m/s]")
+        if not lo < hi:
+            raise UserError(f"--speed-min/--speed-max = {lo:g}/{hi:g}: need min < max [m/s]")
     else:
         lo, hi = args.mach_min, args.mach_max
         floor = 1.0 if cfg.aero.theory == "piston" else 1.05
         if not floor <= lo < hi:
-            raise UserError(f"--mach-min/--mach-max = {lo}/{hi}: need {floor} <= min < max")
-    if not 2 <= args.points <= 20000:
-        raise UserError(f"--points = {args.points}: allowed range [2, 20000]")
+            raise UserError(
+                f"--mach-min/--mach-max = {lo:g}/{hi:g}: need {floor} <= min < max "
+                f"(for aero.theory = {cfg.aero.theory})"
+            )
     res, a = flutter(cfg, lo, hi, args.points)
     if incompressible:
         v_f = res.flutter_value
@@ -173,7 +355,7 @@ def cmd_flutter(args: argparse.Namespace) -> int:
     if args.plot:
         from wing_env.report.plots import plot_root_locus
 
-        plot_root_locus(res, args.plot)
+        plot_root_locus(res, str(args.plot))
     if args.json:
         _print_json(payload)
     else:
@@ -193,11 +375,11 @@ def cmd_response(args: argparse.Namespace) -> int:
     if args.csv:
         from wing_env.report.io import write_csv
 
-        write_csv(args.csv, {k: res[k] for k in series})
+        write_csv(str(args.csv), {k: res[k] for k in series})
     if args.plot:
         from wing_env.report.plots import plot_response
 
-        plot_response(res, args.plot)
+        plot_response(res, str(args.plot))
     payload = {k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in res.items()}
     if args.json:
         _print_json(payload)
@@ -223,10 +405,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_train(args: argparse.Namespace) -> int:
     """Train (or resume) an SB3 policy."""
+    from agents.hyperparams import load_hyperparameters
     from agents.sb3 import train
 
-    if args.timesteps is not None and args.timesteps < 1:
-        raise UserError(f"--timesteps = {args.timesteps}: must be >= 1")
+    _check_scenarios([args.scenario])
+    load_hyperparameters(args.algo, args.agent_config)  # a ConfigError before any folder
     out = args.out or f"runs/{args.algo}-{args.scenario}"
     path = train(
         args.algo,
@@ -245,11 +428,19 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate controllers on seeded episodes of a scenario."""
-    from agents.evaluate import evaluate
+    from agents.evaluate import CONTROLLERS, evaluate
     from agents.executor import make_executor
 
-    names = [c.strip() for c in args.controller.split(",") if c.strip()]
+    names = _names(args.controller, "--controller", CONTROLLERS)
     models = {n: args.model for n in names if n in ("ppo", "sac", "td3")}
+    if models and args.model is None:
+        raise UserError(
+            f"--controller = {','.join(models)}: a learned controller needs --model "
+            "(a trained run folder)"
+        )
+    if args.seed + args.episodes > MAX_SEED:
+        raise UserError(f"--seed + --episodes = {args.seed + args.episodes}: allowed <= {MAX_SEED}")
+    _check_scenarios([args.scenario])
     res = evaluate(
         names,
         args.scenario,
@@ -276,9 +467,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """Controllers x scenarios x seeds -> reports/<name>/."""
     from agents.benchmark import run_benchmark
+    from agents.evaluate import CONTROLLERS
 
-    scen = tuple(s for s in (args.scenarios or "").split(",") if s) or None
-    ctrl = tuple(c for c in args.controllers.split(",") if c)
+    scen = tuple(s.strip() for s in (args.scenarios or "").split(",") if s.strip()) or None
+    if args.scenarios is not None and scen is None:
+        raise UserError(f"--scenarios = {args.scenarios!r}: expected at least one scenario")
+    _check_scenarios(scen or ())
+    ctrl = tuple(_names(args.controllers, "--controllers", CONTROLLERS))
     path = run_benchmark(
         args.name or ("quick" if args.quick else "benchmark"),
         quick=args.quick,
@@ -295,14 +490,29 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_bytes(num_envs: int, n_steps: int) -> float:
+    """Upper estimate of the speed benchmark's memory [bytes] for ``num_envs`` envs.
+
+    Per env and vector env: the two pre-drawn episode banks of up to two 8-byte input series of
+    ``n_steps + 3`` samples, and 4 kB of state, outputs and bookkeeping; two vector envs are
+    alive at once while one is replaced, plus the raw product's buffers (within the 4 kB).
+    """
+    per_env = 2 * 2 * 8 * (n_steps + 3) + 4096
+    return float(2 * per_env * num_envs + 64 * 2**20)
+
+
 def cmd_bench_speed(args: argparse.Namespace) -> int:
     """Speed of the batched env against the raw product, single envs and SyncVectorEnv."""
     from wing_env.envs import bench
+    from wing_env.envs.scenario import load_scenario
 
-    if args.num_envs < 1:
-        raise UserError(f"--num-envs = {args.num_envs}: must be >= 1")
-    if args.threads < 1:
-        raise UserError(f"--threads = {args.threads}: must be >= 1")
+    need = _bench_bytes(args.num_envs, load_scenario("gust").n_steps)
+    avail = _available_memory()
+    if need > 0.5 * avail:
+        raise UserError(
+            f"--num-envs = {args.num_envs}: the benchmark needs about {need:.3g} bytes "
+            f"(estimate), more than half of the {avail:.3g} bytes available"
+        )
     res = bench.run_speed_benchmark(num_envs=args.num_envs, threads=args.threads)
     if args.json:
         _print_json(res)
@@ -331,7 +541,7 @@ def _add_config_options(p: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="wing-env",
         description="Aeroelastic model of composite wings in supersonic flight (SI units).",
     )
@@ -356,22 +566,34 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("flutter", help="flutter Mach (speed), frequency and divergence")
     _add_config_options(p)
-    p.add_argument("--mach-min", type=float, default=1.05, help="sweep start, normal Mach [-]")
-    p.add_argument("--mach-max", type=float, default=10.0, help="sweep end, normal Mach [-]")
+    mach = _number("float", 1.0, 20.0)
+    p.add_argument("--mach-min", type=mach, default=1.05, help="sweep start, normal Mach [-]")
+    p.add_argument("--mach-max", type=mach, default=10.0, help="sweep end, normal Mach [-]")
+    speed = _number("float", 0.0, 1e4, lo_open=True)
     p.add_argument(
         "--speed-min",
-        type=float,
+        type=speed,
         default=20.0,
         help="sweep start for the incompressible theory [m/s]",
     )
     p.add_argument(
         "--speed-max",
-        type=float,
+        type=speed,
         default=300.0,
         help="sweep end for the incompressible theory [m/s]",
     )
-    p.add_argument("--points", type=int, default=200, help="sweep points before refinement")
-    p.add_argument("--plot", metavar="FILE.png", help="write a root-locus / V-g plot")
+    p.add_argument(
+        "--points",
+        type=_number("int", 2, 20000),
+        default=200,
+        help="sweep points before refinement",
+    )
+    p.add_argument(
+        "--plot",
+        type=_output_file("--plot", plot=True),
+        metavar="FILE.png",
+        help="write a root-locus / V-g plot",
+    )
     p.set_defaults(func=cmd_flutter)
 
     p = sub.add_parser("response", help="tip response to a sharp-edged gust or a sonic boom")
@@ -383,17 +605,45 @@ def build_parser() -> argparse.ArgumentParser:
         help="gust: gust.velocity [m/s]; boom: boom.pressure_hat, tau_p, r",
     )
     p.add_argument(
-        "--duration-tau", type=float, default=200.0, help="response length in tau = U_n t / b [-]"
+        "--duration-tau",
+        type=_number("float", 0.0, 1e12, lo_open=True),
+        default=200.0,
+        help="response length in tau = U_n t / b [-]",
     )
-    p.add_argument("--dt-tau", type=float, default=0.05, help="sampling step in tau [-]")
-    p.add_argument("--csv", metavar="FILE", help="write tau and the tip histories as CSV")
-    p.add_argument("--plot", metavar="FILE.png", help="write a plot of the tip histories")
+    p.add_argument(
+        "--dt-tau",
+        type=_number("float", 0.0, 10.0, lo_open=True),
+        default=0.05,
+        help="sampling step in tau [-]",
+    )
+    p.add_argument(
+        "--csv",
+        type=_output_file("--csv"),
+        metavar="FILE",
+        help="write tau and the tip histories as CSV",
+    )
+    p.add_argument(
+        "--plot",
+        type=_output_file("--plot", plot=True),
+        metavar="FILE.png",
+        help="write a plot of the tip histories",
+    )
     p.set_defaults(func=cmd_response)
 
     p = sub.add_parser("bench-speed", help="env-steps/s of the vector env vs its ceiling")
     p.add_argument("--json", action="store_true", help="print JSON on stdout")
-    p.add_argument("--num-envs", type=int, default=4096, help="envs N of the vector env")
-    p.add_argument("--threads", type=int, default=1, help="BLAS threads for every measurement")
+    p.add_argument(
+        "--num-envs",
+        type=_number("int", 1, 2**24),
+        default=4096,
+        help="envs N of the vector env (a memory estimate is checked first)",
+    )
+    p.add_argument(
+        "--threads",
+        type=_number("int", 1, 1024),
+        default=1,
+        help="BLAS threads for every measurement",
+    )
     p.set_defaults(func=cmd_bench_speed)
 
     p = sub.add_parser("reproduce", help="paper-reproduction report (Markdown, HTML, plots)")
@@ -404,12 +654,24 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("train", help="train an SB3 policy (PPO, SAC, TD3) on a scenario")
     p.add_argument("--algo", choices=["ppo", "sac", "td3"], default="ppo", help="algorithm")
     p.add_argument("--scenario", default="gust", help="env scenario (configs/scenarios)")
-    p.add_argument("--seed", type=int, default=0, help="training seed")
-    p.add_argument("--timesteps", type=int, help="total env steps (default: the agent config)")
+    p.add_argument("--seed", type=_SEED, default=0, help=f"training seed (0 to {MAX_SEED})")
+    p.add_argument(
+        "--timesteps",
+        type=_number("int", 1, 10**12),
+        help="total env steps (default: the agent config)",
+    )
     p.add_argument("--out", help="run folder (default runs/<algo>-<scenario>); resumed if present")
     p.add_argument("--agent-config", metavar="FILE", help="rl-zoo3 style hyperparameter YAML")
-    p.add_argument("--n-envs", type=int, help="parallel envs (default: the agent config)")
-    p.add_argument("--checkpoint-freq", type=int, help="env steps between checkpoints")
+    p.add_argument(
+        "--n-envs",
+        type=_number("int", 1, 1024),
+        help="parallel envs (default: the agent config)",
+    )
+    p.add_argument(
+        "--checkpoint-freq",
+        type=_number("int", 1, 10**12),
+        help="env steps between checkpoints",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
 
@@ -421,16 +683,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--model", help="trained run folder for ppo/sac/td3")
     p.add_argument("--scenario", default="gust", help="env scenario")
-    p.add_argument("--episodes", type=int, default=10, help="episodes (seeds seed..seed+N-1)")
-    p.add_argument("--seed", type=int, default=0, help="first episode seed")
+    p.add_argument(
+        "--episodes",
+        type=_number("int", 1, 100_000),
+        default=10,
+        help="episodes (seeds seed..seed+N-1)",
+    )
+    p.add_argument("--seed", type=_SEED, default=0, help=f"first episode seed (0 to {MAX_SEED})")
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="executor")
-    p.add_argument("--workers", type=int, default=1, help="worker processes")
+    p.add_argument("--workers", type=_number("int", 1, 1024), default=1, help="worker processes")
     p.add_argument("--json", action="store_true", help="print JSON on stdout")
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("benchmark", help="controllers x scenarios x seeds -> report")
     p.add_argument("--quick", action="store_true", help="3 scenarios, 8 seeds, short PPO (<5 min)")
-    p.add_argument("--name", help="report name (reports/<name>/)")
+    p.add_argument("--name", type=_name, help="report name (reports/<name>/)")
     p.add_argument("--out", default="reports", help="parent folder of the report")
     p.add_argument("--scenarios", help="comma-separated scenarios (default: preset)")
     p.add_argument(
@@ -438,11 +705,19 @@ def build_parser() -> argparse.ArgumentParser:
         default="openloop,lqr,lqg,clairvoyant,ppo",
         help="comma-separated controllers",
     )
-    p.add_argument("--episodes", type=int, help="episodes per scenario (default: preset)")
-    p.add_argument("--timesteps", type=int, help="training steps per policy (default: preset)")
-    p.add_argument("--seed", type=int, default=0, help="first seed")
+    p.add_argument(
+        "--episodes",
+        type=_number("int", 1, 100_000),
+        help="episodes per scenario (default: preset)",
+    )
+    p.add_argument(
+        "--timesteps",
+        type=_number("int", 1, 10**12),
+        help="training steps per policy (default: preset)",
+    )
+    p.add_argument("--seed", type=_SEED, default=0, help=f"first seed (0 to {MAX_SEED})")
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="executor")
-    p.add_argument("--workers", type=int, default=1, help="worker processes")
+    p.add_argument("--workers", type=_number("int", 1, 1024), default=1, help="worker processes")
     p.set_defaults(func=cmd_benchmark)
     return parser
 
@@ -450,14 +725,17 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``wing-env`` console script."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a one-line argparse error (2)
+        return exc.code if isinstance(exc.code, int) else 2
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
     try:
         return int(args.func(args) or 0)
-    except (ConfigError, UserError, ValueError) as exc:
+    except ConfigError as exc:  # invalid user input; any other exception is a bug (exit 1)
         msg = " ".join(str(exc).split())
         print(f"wing-env: error: {msg}", file=sys.stderr)
         return 2

@@ -42,6 +42,7 @@ __all__ = [
     "parse_override",
     "read_yaml_mapping",
     "set_dotted",
+    "short_path",
     "short_repr",
     "validate_block",
 ]
@@ -58,8 +59,10 @@ _KEY_PART = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 
 
 class ConfigError(ValueError):
-    """Invalid user input (config value, file or option); the message is one line naming the
-    key or option, the value and the allowed range."""
+    """Invalid user input (a config value, a file or an option).
+
+    The message is one line naming the key or option, the value and the allowed range.
+    """
 
 
 B = TypeVar("B", bound=BaseModel)
@@ -69,6 +72,12 @@ def short_repr(value: Any, limit: int = 60) -> str:
     """``repr(value)`` on one line, cut to about ``limit`` characters."""
     text = " ".join(repr(value).split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def short_path(path: str | Path, limit: int = 120) -> str:
+    """A path for a message: as written when short and printable, else a cut ``repr``."""
+    text = str(path)
+    return text if len(text) <= limit and text.isprintable() else short_repr(text, limit)
 
 
 # --------------------------------------------------------------------------- strict YAML
@@ -162,7 +171,7 @@ def read_yaml_mapping(path: str | Path, what: str = "config") -> dict[str, Any]:
         Unreadable, oversized or non-regular file, text that is not UTF-8, invalid YAML
         (see :func:`load_yaml`) or a top level that is not a mapping.
     """
-    shown = short_repr(str(path), 120)
+    shown = short_path(path)
     try:
         p = Path(path)
         st = p.stat()

@@ -16,7 +16,7 @@ from wing_env.aero.strip import (
     strip_integrals,
     sweep_tangent,
 )
-from wing_env.config import WingConfig
+from wing_env.config import ConfigError, WingConfig
 from wing_env.model.discretize import DiscretePlant, discretize
 from wing_env.model.scaling import Scaling
 from wing_env.model.stability import DivergenceResult, FlutterResult, divergence, flutter_sweep
@@ -216,6 +216,29 @@ def flutter(
     return res, a
 
 
+#: Largest memory the arrays of one event response may take [bytes] (estimated beforehand).
+MAX_RESPONSE_BYTES = 512 * 2**20
+
+
+def _check_response_size(
+    n_samples: int, n_states: int, duration_tau: float, dt_tau: float, event: str, tau_p: float
+) -> None:
+    """Raise :class:`ConfigError` before allocating when the response would be too large.
+
+    The estimate counts the float64 arrays of :func:`wing_env.model.response.simulate`: the
+    drive and state histories (``n_states`` columns each), the outputs, the time base and the
+    load series (about 10 columns), per sample.
+    """
+    need = 8.0 * n_samples * (2 * n_states + 10)
+    if need > MAX_RESPONSE_BYTES:
+        step = f" (the step is set by boom.tau_p = {tau_p:g})" if event == "boom" else ""
+        raise ConfigError(
+            f"duration_tau = {duration_tau:g} with dt_tau = {dt_tau:g}{step}: {n_samples:.3g} "
+            f"samples of {n_states} states need about {need:.3g} bytes; allowed at most "
+            f"{MAX_RESPONSE_BYTES:.3g} bytes (shorten --duration-tau or raise --dt-tau)"
+        )
+
+
 def event_response(
     cfg: WingConfig,
     event: str,
@@ -244,11 +267,11 @@ def event_response(
     from wing_env.model.response import gust_history, simulate, steady_gust_state
 
     if event not in ("gust", "boom"):
-        raise ValueError(f"event = {event!r}: allowed gust, boom")
+        raise ConfigError(f"event = {event!r}: allowed gust, boom")
     if not (duration_tau > 0 and math.isfinite(duration_tau)):
-        raise ValueError(f"duration_tau = {duration_tau}: must be > 0")
+        raise ConfigError(f"duration_tau = {duration_tau}: must be finite and > 0")
     if not (0 < dt_tau <= 10):
-        raise ValueError(f"dt_tau = {dt_tau}: allowed range (0, 10]")
+        raise ConfigError(f"dt_tau = {dt_tau}: allowed range (0, 10]")
     cont = build_continuous(cfg)
     sc = cont.scaling
     tau_p, r = cfg.boom.tau_p, cfg.boom.r
@@ -258,8 +281,9 @@ def event_response(
         steps = max(1, round(tau_p / dt_tau))
         dt_tau = tau_p / steps
         r = round(r * steps) / steps
-    plant = discretize(cont, sc.time(dt_tau))
     n_steps = int(math.ceil(duration_tau / dt_tau))
+    _check_response_size(n_steps + 1, cont.A.shape[0], duration_tau, dt_tau, event, tau_p)
+    plant = discretize(cont, sc.time(dt_tau))
     tau = np.arange(n_steps + 1) * dt_tau
     eig_max = float(np.max(np.linalg.eigvals(cont.A).real))
     status = "diverging" if eig_max > 0 else "stable"

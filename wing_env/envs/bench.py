@@ -36,7 +36,7 @@ import gymnasium as gym
 import numpy as np
 from threadpoolctl import threadpool_info, threadpool_limits
 
-from wing_env.config import WingConfig
+from wing_env.config import ConfigError, WingConfig
 from wing_env.envs.vector import GustAlleviationVectorEnv
 
 __all__ = ["format_speed_report", "run_speed_benchmark"]
@@ -232,7 +232,7 @@ def run_speed_benchmark(
         ``machine`` and the settings; times in s, speeds in env-steps/s.
     """
     if num_envs < 1 or threads < 1:
-        raise ValueError(f"num_envs = {num_envs}, threads = {threads}: both must be >= 1")
+        raise ConfigError(f"num_envs = {num_envs}, threads = {threads}: both must be >= 1")
     steps = steps or 1100
     single_steps = 2000 if quick else 20000
     res: dict[str, Any] = {
