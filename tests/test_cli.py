@@ -1,4 +1,5 @@
 import json
+import shlex
 import subprocess
 import sys
 
@@ -127,3 +128,167 @@ def test_console_script_exit_code():
     )
     assert proc.returncode == 2
     assert "wing.wall_thickness" in proc.stderr and "Traceback" not in proc.stderr
+
+
+# --------------------------------------------------------------------------- issue 14, section 3
+
+AGENT = "wing_env/GustAlleviation-v0:\n"
+FILES = {
+    "deep.yaml": "wing: " + "[" * 5000 + "]" * 5000 + "\n",
+    "dup.yaml": "wing:\n  chord: 0.7\n  chord: 0.8\n",
+    "nonmap.yaml": "wing: 5\n",
+    "alias.yaml": "a: &x [1, 2]\nb: *x\n",
+    "agent_unknown.yaml": AGENT + "  n_envs: 1\n  n_timesteps: 100\n  bogus: 3\n",
+    "agent_inf.yaml": AGENT + "  n_envs: 1\n  n_timesteps: .inf\n",
+    "agent_bool.yaml": AGENT + "  n_envs: true\n  n_timesteps: 100\n",
+    "agent_float.yaml": AGENT + "  n_envs: 2.0\n  n_timesteps: 100\n",
+    "agent_nonmap.yaml": AGENT.rstrip(":\n") + ": [1, 2]\n",
+    "agent_dup.yaml": AGENT + "  n_envs: 1\n  n_envs: 2\n  n_timesteps: 100\n",
+}
+
+BAD_COMMAND_LINES = [
+    # YAML: nesting, duplicate keys, non-mapping blocks, aliases
+    ("modes --config deep.yaml", "nesting deeper than"),
+    ("modes --config dup.yaml", "duplicate key 'chord'"),
+    ("modes --config nonmap.yaml", "wing = 5: expected a mapping"),
+    ("modes --config alias.yaml", "aliases"),
+    ("modes --config adir", "not a regular file"),
+    ("modes --config missing.yaml", "cannot read missing.yaml"),
+    # strict numbers in --set
+    ("modes --set structure.n_shape=true", "structure.n_shape = True: expected an integer"),
+    ("modes --set structure.n_shape=7.0", "structure.n_shape = 7.0: expected an integer"),
+    ("modes --set wing.chord='\"2.5\"'", "wing.chord = '2.5': expected a number"),
+    ("modes --set wing.chord=0x10", "wing.chord = '0x10': expected a number"),
+    ("modes --set wing.chord=1_000", "wing.chord = '1_000': expected a number"),
+    ("modes --set wing.chord=.inf", "wing.chord = inf: expected a finite number"),
+    ("modes --set wing.chord=.nan", "wing.chord = nan: expected a finite number"),
+    ("modes --set wing.chord=1e400", "wing.chord = inf: expected a finite number"),
+    ("modes --set wing=3", "wing = 3: expected a mapping"),
+    ("modes --set wing.chord.x=1", "wing.chord is a value, not a block"),
+    ("modes --set a..b=1", "key 'a..b'"),
+    ("modes --set x" + "y" * 300 + "=1", "expected dotted.key=value"),
+    # overflow and ranges of options
+    ("flutter --mach-max 1e300", "argument --mach-max: '1e300': expected a finite number"),
+    ("flutter --mach-max 1e999", "argument --mach-max"),
+    ("flutter --mach-min nan", "argument --mach-min"),
+    ("flutter --points 1.5", "argument --points: '1.5': expected an integer >= 2"),
+    ("flutter --points 0x10", "argument --points: '0x10'"),
+    ("flutter --mach-min 3 --mach-max 2", "--mach-min/--mach-max = 3/2"),
+    ("flutter --set aero.theory=incompressible --speed-max 1e9", "argument --speed-max"),
+    # memory estimated before allocating
+    ("response --event gust --duration-tau 2e7", "4e+08 samples"),
+    ("response --event boom --set boom.tau_p=1e-9", "boom.tau_p = 1e-09"),
+    ("bench-speed --num-envs 10000000", "--num-envs = 10000000: the benchmark needs about"),
+    ("bench-speed --num-envs 0", "argument --num-envs"),
+    # seeds and counts
+    ("train --seed -1", "argument --seed: '-1'"),
+    ("evaluate --seed -1", "argument --seed: '-1'"),
+    ("benchmark --seed -1", "argument --seed: '-1'"),
+    ("evaluate --episodes 0", "argument --episodes: '0'"),
+    ("evaluate --episodes -1", "argument --episodes: '-1'"),
+    ("benchmark --episodes 0", "argument --episodes: '0'"),
+    ("train --n-envs 0", "argument --n-envs: '0'"),
+    ("train --timesteps 1e5", "argument --timesteps: '1e5'"),
+    ("evaluate --workers 0", "argument --workers"),
+    # output files
+    ("response --event gust --csv adir", "argument --csv: 'adir': is a folder"),
+    ("response --event gust --csv afile/x.csv", "argument --csv: 'afile/x.csv'"),
+    ("response --event gust --plot no/x.png", "its folder 'no' cannot be used"),
+    ("response --event gust --plot x.xyz", "unknown plot format '.xyz'"),
+    ("flutter --plot adir", "argument --plot: 'adir': is a folder"),
+    # names
+    ("benchmark --name ../x", "argument --name: '../x'"),
+    ("benchmark --name " + "a" * 80, "argument --name"),
+    ("train --scenario " + "s" * 300 + " --timesteps 10", "scenario = "),
+    ("benchmark --controllers lqr,mpc --episodes 1", "--controllers = 'lqr,mpc': unknown 'mpc'"),
+    # agent YAML
+    ("train --agent-config agent_unknown.yaml", "bogus: unknown key (allowed: batch_size"),
+    ("train --agent-config agent_inf.yaml", "n_timesteps = inf: expected a finite number"),
+    ("train --agent-config agent_bool.yaml", "n_envs = True: expected an integer"),
+    ("train --agent-config agent_float.yaml", "n_envs = 2.0: expected an integer"),
+    ("train --agent-config agent_nonmap.yaml", "expected a mapping of hyperparameters"),
+    ("train --agent-config agent_dup.yaml", "duplicate key 'n_envs'"),
+    # tables
+    ("divergence-table --ply-angles 45,x", "--ply-angles = '45,x': item 'x'"),
+    ("divergence-table --ply-angles ''", "--ply-angles = '': expected 1 to"),
+    ("divergence-table --models WR+TS,XX", "unknown 'XX'"),
+    # argparse's own errors are one line too
+    ("modes --bogus", "unrecognized arguments: --bogus"),
+    ("nocommand", "invalid choice: 'nocommand'"),
+    ("response", "the following arguments are required: --event"),
+]
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    for name, text in FILES.items():
+        (tmp_path / name).write_text(text)
+    (tmp_path / "adir").mkdir()
+    (tmp_path / "afile").write_text("not a folder")
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+@pytest.mark.parametrize(
+    "line, message", BAD_COMMAND_LINES, ids=[c[0][:60] for c in BAD_COMMAND_LINES]
+)
+def test_bad_command_lines_are_one_line_exit_2(line, message, workdir, capsys):
+    before = sorted(p.name for p in workdir.rglob("*"))
+    assert main(shlex.split(line)) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("wing-env: error: ") and err.count("\n") == 1, err
+    assert message in err, err
+    assert sorted(p.name for p in workdir.rglob("*")) == before  # nothing written
+
+
+def test_set_value_is_a_yaml_scalar(capsys):
+    out = run_json(
+        capsys, "modes", "--set", "wing.aspect_ratio=7.0", "--set", "structure.n_modes=3"
+    )
+    assert len(out["frequencies_hz"]) == 3
+    out = run_json(capsys, "modes", "--set", "wing.section='box'")
+    assert len(out["frequencies_hz"]) == 5
+    assert main(["modes", "--set", "wing.aspect_ratio='7'"]) == 2
+    assert "wing.aspect_ratio = '7': expected a number" in capsys.readouterr().err
+
+
+def test_help_exits_0(capsys):
+    assert main(["--help"]) == 0
+    assert main(["flutter", "--help"]) == 0
+    assert "--mach-max" in capsys.readouterr().out
+
+
+def test_existing_regular_output_file_is_replaced(tmp_path, capsys):
+    csv = tmp_path / "r.csv"
+    csv.write_text("old\n")
+    assert main(["response", "--event", "gust", "--duration-tau", "2", "--csv", str(csv)]) == 0
+    assert csv.read_text().startswith("tau,")
+
+
+def test_library_bug_is_not_a_user_error(monkeypatch):
+    import wing_env.pipeline as pipeline
+
+    def broken(cfg):
+        raise ValueError("a library bug")
+
+    monkeypatch.setattr(pipeline, "build_beam", broken)
+    with pytest.raises(ValueError, match="a library bug"):
+        main(["modes"])
+
+
+def test_library_bug_is_a_traceback_with_exit_1():
+    code = (
+        "import sys, wing_env.pipeline as p\n"
+        "def broken(cfg):\n    raise ValueError('a library bug')\n"
+        "p.build_beam = broken\n"
+        "from wing_env.cli import main\nsys.exit(main(['modes']))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 1
+    assert "Traceback" in proc.stderr and "a library bug" in proc.stderr
+
+
+def test_user_errors_create_no_run_folder(workdir, capsys):
+    assert main(["train", "--scenario", "nope", "--timesteps", "10"]) == 2
+    assert main(["train", "--agent-config", "agent_unknown.yaml", "--timesteps", "10"]) == 2
+    assert not (workdir / "runs").exists()

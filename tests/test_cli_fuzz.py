@@ -1,0 +1,281 @@
+"""Hypothesis fuzz over whole ``wing-env`` command lines (sub-second commands only).
+
+Every generated command line must end in exit status 0, or in exit status 2 with exactly one
+line on stderr; never a traceback (an exception escaping ``main`` is a bug, exit status 1 from
+the console script), and nothing may be written in the working folder except the output files
+the command line names (and nothing at all on exit status 2: user errors are found before any
+work). The command lines mix valid and invalid options, ``--set`` overrides with real and
+random keys and odd YAML values, and ``--config`` files with odd YAML.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import tempfile
+import warnings
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+from wing_env.cli import main
+
+# --------------------------------------------------------------------------- value strategies
+
+NUMBERS = st.one_of(
+    st.integers(-5, 50).map(str),
+    st.floats(-1e3, 1e3, allow_nan=False).map(lambda v: f"{v:.6g}"),
+    st.sampled_from(
+        ["0", "1e300", "-1e300", "1e999", "1e-9", "2.5", "0x10", "1_000", "inf", "nan", "-0"]
+    ),
+)
+YAML_VALUES = st.one_of(
+    NUMBERS,
+    st.sampled_from(
+        [
+            "true",
+            "false",
+            "yes",
+            "on",
+            "null",
+            "~",
+            ".inf",
+            "-.inf",
+            ".nan",
+            '"2.5"',
+            "'7'",
+            "0o17",
+            "1:30",
+            "[1, 2]",
+            "[0, 50]",
+            "[2, 1]",
+            "{low: 2.0, high: 2.4}",
+            "{a: 1}",
+            "[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]",
+            "&a 1",
+            "*a",
+            "{a: 1, a: 2}",
+            "",
+            "WR+TS",
+            "FW+NTS",
+            "box",
+            "effective",
+            "piston",
+            "incompressible",
+            "[1, 2",
+            "!!python/object:os.system ls",
+            "!!float 3",
+            "!!int 0x10",
+        ]
+    ),
+    st.text(min_size=0, max_size=12).filter(lambda t: "\x00" not in t),
+)
+KEYS = st.one_of(
+    st.sampled_from(
+        [
+            "wing.chord",
+            "wing.depth",
+            "wing.wall_thickness",
+            "wing.n_plies",
+            "wing.ply_angle_deg",
+            "wing.aspect_ratio",
+            "wing.sweep_deg",
+            "wing.section",
+            "material.E11",
+            "material.nu12",
+            "material.rho",
+            "structure.model",
+            "structure.n_shape",
+            "structure.n_modes",
+            "structure.structural_damping",
+            "flight.mach_normal",
+            "flight.air_density",
+            "flight.speed_of_sound",
+            "aero.theory",
+            "aero.sweep_kinematics",
+            "aero.n_lags",
+            "aero.pole_sharing",
+            "gust.velocity",
+            "gust.duration",
+            "boom.pressure_hat",
+            "boom.tau_p",
+            "boom.r",
+            "control.span_start",
+            "control.span_end",
+            "beam",
+            "beam.EI",
+            "wing",
+            "wing.chord.x",
+            "nope",
+            "a..b",
+            ".x",
+            "",
+        ]
+    ),
+    st.from_regex(r"[a-z_]{1,8}(\.[a-z_]{1,8}){0,2}", fullmatch=True),
+)
+SETS = st.lists(st.tuples(KEYS, YAML_VALUES).map(lambda kv: f"{kv[0]}={kv[1]}"), max_size=3)
+
+CONFIG_TEXTS = st.one_of(
+    st.sampled_from(
+        [
+            "",
+            "wing:\n  chord: 0.7\n  chord: 0.8\n",
+            "wing: 5\n",
+            "- 1\n- 2\n",
+            "wing: {aspect_ratio: 7}\n",
+            "wing: {aspect_ratio: true}\n",
+            "structure: {n_shape: 7.0}\n",
+            "flight: {mach_normal: '2.5'}\n",
+            "flight: {mach_normal: .inf}\n",
+            "wing: " + "[" * 200 + "]" * 200 + "\n",
+            "a: &x [1, 2]\nb: *x\n",
+            "1: 2\n",
+            "? [1, 2]\n: 3\n",
+            "wing: {chord: 0x10}\n",
+            "\t: bad\n",
+            "wing:\n  - 1\n",
+            "beam: {EI: 1e6, GJ: 1e6, mass_per_length: 10, polar_inertia: 1}\n",
+            "%YAML 1.1\n---\nwing: {}\n",
+            "--- 1\n--- 2\n",
+        ]
+    ),
+    st.dictionaries(
+        st.sampled_from(["wing", "structure", "flight", "aero", "gust", "boom", "x"]),
+        st.dictionaries(st.sampled_from(["chord", "n_shape", "mach_normal", "r", "y"]), NUMBERS),
+        max_size=3,
+    ).map(
+        lambda d: "".join(
+            f"{k}:\n" + "".join(f"  {a}: {b}\n" for a, b in v.items()) for k, v in d.items()
+        )
+    ),
+    st.binary(max_size=40).map(lambda b: b.decode("latin-1")),
+)
+
+OUTPUT_FILES = st.sampled_from(["out.csv", "out.png", "adir", "afile/x.csv", "no/x.png", "x.xyz"])
+
+
+def _opt(name: str, values: st.SearchStrategy[str]) -> st.SearchStrategy[list[str]]:
+    return st.one_of(st.just([]), values.map(lambda v: [name, v]))
+
+
+def _common() -> st.SearchStrategy[list[str]]:
+    return st.tuples(
+        SETS.map(lambda items: [t for item in items for t in ("--set", item)]),
+        st.one_of(st.just([]), st.just(["--config", "config.yaml"])),
+        st.one_of(st.just([]), st.just(["--json"])),
+    ).map(lambda parts: [t for part in parts for t in part])
+
+
+def _join(*parts: st.SearchStrategy[list[str]]) -> st.SearchStrategy[list[str]]:
+    return st.tuples(*parts).map(lambda ps: [t for p in ps for t in p])
+
+
+LISTS = st.one_of(
+    st.lists(NUMBERS, min_size=0, max_size=2).map(",".join),
+    st.sampled_from(["45", "45,75", "", ",", "x", "1e999"]),
+)
+COMMANDS = st.one_of(
+    _join(st.just(["modes"]), _common()),
+    _join(st.just(["divergence"]), _common()),
+    _join(
+        st.just(["divergence-table"]),
+        _common(),
+        _opt("--ply-angles", LISTS),
+        st.just(["--aspect-ratios"]),
+        st.sampled_from(["6", "5,7", "0", "x"]).map(lambda v: [v]),
+        _opt("--models", st.sampled_from(["WR+TS", "FW+NTS,WR+TS", "XX", ""])),
+        _opt("--sweeps", st.sampled_from(["0", "-30", "80", "nan"])),
+    ),
+    _join(
+        st.just(["flutter"]),
+        _common(),
+        st.just(["--points"]),
+        st.sampled_from(["2", "3", "1", "0", "-3", "2.5", "1e9", "20001", "x"]).map(lambda v: [v]),
+        _opt("--mach-min", st.sampled_from(["1.05", "2", "0.5", "1e300", "nan", "21"])),
+        _opt("--mach-max", st.sampled_from(["2.2", "3", "1.0", "1e300", "inf", "20"])),
+        _opt("--speed-min", st.sampled_from(["20", "0", "-1", "1e300"])),
+        _opt("--speed-max", st.sampled_from(["60", "1e9", "x"])),
+        _opt("--plot", OUTPUT_FILES),
+    ),
+    _join(
+        st.just(["response"]),
+        _common(),
+        st.sampled_from([["--event", "gust"], ["--event", "boom"], ["--event", "x"], []]),
+        st.just(["--duration-tau"]),
+        st.sampled_from(["1", "5", "20", "2e7", "0", "-5", "inf", "x"]).map(lambda v: [v]),
+        _opt("--dt-tau", st.sampled_from(["0.1", "0.5", "10", "11", "0", "1e-9", "nan"])),
+        _opt("--csv", OUTPUT_FILES),
+        _opt("--plot", OUTPUT_FILES),
+    ),
+)
+EXTRA = st.lists(
+    st.sampled_from(["--bogus", "--set", "--config", "-h", "--points", "1", "x=1"]), max_size=1
+)
+CASES = st.tuples(COMMANDS, EXTRA, CONFIG_TEXTS)
+
+
+def _files(root: Path) -> set[str]:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
+
+
+def _run_case(argv: list[str], config_text: str) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        (root / "config.yaml").write_text(config_text, encoding="utf-8", errors="replace")
+        (root / "adir").mkdir()
+        (root / "afile").write_text("not a folder")
+        before = _files(root)
+        err, out = io.StringIO(), io.StringIO()
+        cwd = os.getcwd()
+        os.chdir(root)
+        try:
+            with (
+                contextlib.redirect_stderr(err),
+                contextlib.redirect_stdout(out),
+                warnings.catch_warnings(),
+            ):
+                warnings.simplefilter("ignore")  # warnings are not the CLI's stderr contract
+                rc = main(argv)
+        finally:
+            os.chdir(cwd)
+        text = err.getvalue()
+        event(f"{argv[0]}: exit {rc}")
+        assert "Traceback" not in text, (argv, text)
+        if rc == 0:
+            pass
+        else:
+            assert rc == 2, (argv, rc, text)
+            assert text.count("\n") == 1 and text.startswith("wing-env: error: "), (argv, text)
+        new = _files(root) - before
+        named = {argv[k + 1] for k, a in enumerate(argv[:-1]) if a in ("--csv", "--plot")}
+        if rc == 2:
+            assert not new, (argv, new)
+        else:
+            assert new <= named, (argv, new, named)
+
+
+@settings(
+    max_examples=50,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(CASES)
+def test_command_lines_exit_0_or_one_line_exit_2(case):
+    argv, extra, config_text = case
+    _run_case(argv + extra, config_text)
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=1000,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(CASES)
+def test_command_lines_exit_0_or_one_line_exit_2_long(case):
+    argv, extra, config_text = case
+    _run_case(argv + extra, config_text)
