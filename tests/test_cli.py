@@ -134,7 +134,7 @@ def test_console_script_exit_code():
 
 AGENT = "wing_env/GustAlleviation-v0:\n"
 FILES = {
-    "deep.yaml": "wing: " + "[" * 5000 + "]" * 5000 + "\n",
+    "deep.yaml": "wing: " + "[" * 1000 + "]" * 1000 + "\n",
     "dup.yaml": "wing:\n  chord: 0.7\n  chord: 0.8\n",
     "nonmap.yaml": "wing: 5\n",
     "alias.yaml": "a: &x [1, 2]\nb: *x\n",

@@ -117,7 +117,39 @@ KEYS = st.one_of(
     ),
     st.from_regex(r"[a-z_]{1,8}(\.[a-z_]{1,8}){0,2}", fullmatch=True),
 )
-SETS = st.lists(st.tuples(KEYS, YAML_VALUES).map(lambda kv: f"{kv[0]}={kv[1]}"), max_size=3)
+MODELS = ["WR+TS", "WR+NTS", "FW+TS", "FW+NTS"]
+
+
+def _floats(lo: float, hi: float) -> st.SearchStrategy[str]:
+    return st.floats(lo, hi).map(repr)
+
+
+VALID_SETS = st.one_of(
+    _floats(-180, 180).map(lambda v: f"wing.ply_angle_deg={v}"),
+    _floats(1.0, 20.0).map(lambda v: f"wing.aspect_ratio={v}"),
+    _floats(-60, 60).map(lambda v: f"wing.sweep_deg={v}"),
+    _floats(0.002, 0.04).map(lambda v: f"wing.wall_thickness={v}"),
+    st.sampled_from(["box", "biconvex"]).map(lambda v: f"wing.section={v}"),
+    _floats(1.06, 20.0).map(lambda v: f"flight.mach_normal={v}"),
+    _floats(1e-6, 10.0).map(lambda v: f"flight.air_density={v}"),
+    st.sampled_from(MODELS).map(lambda v: f"structure.model={v}"),
+    st.integers(2, 12).map(lambda v: f"structure.n_shape={v}"),
+    st.integers(1, 8).map(lambda v: f"structure.n_modes={v}"),
+    _floats(0.0, 0.9).map(lambda v: f"structure.structural_damping={v}"),
+    st.integers(1, 8).map(lambda v: f"aero.n_lags={v}"),
+    st.sampled_from(["supersonic", "piston", "incompressible"]).map(lambda v: f"aero.theory={v}"),
+    st.sampled_from(["geometric", "effective"]).map(lambda v: f"aero.sweep_kinematics={v}"),
+    st.sampled_from(["per_function", "by_input"]).map(lambda v: f"aero.pole_sharing={v}"),
+    _floats(-0.99, 0.99).map(lambda v: f"material.nu12={v}"),
+    _floats(1e6, 1e12).map(lambda v: f"material.E22={v}"),
+    _floats(-200, 200).map(lambda v: f"gust.velocity={v}"),
+    _floats(1e-4, 1.0).map(lambda v: f"gust.duration={v}"),
+    _floats(0.5, 100.0).map(lambda v: f"boom.tau_p={v}"),
+    _floats(1.0, 2.0).map(lambda v: f"boom.r={v}"),
+    _floats(0.0, 0.9).map(lambda v: f"control.span_start={v}"),
+)
+ODD_SETS = st.tuples(KEYS, YAML_VALUES).map(lambda kv: f"{kv[0]}={kv[1]}")
+SETS = st.lists(st.one_of(VALID_SETS, VALID_SETS, VALID_SETS, ODD_SETS), max_size=3)
 
 CONFIG_TEXTS = st.one_of(
     st.sampled_from(
@@ -155,17 +187,26 @@ CONFIG_TEXTS = st.one_of(
     st.binary(max_size=40).map(lambda b: b.decode("latin-1")),
 )
 
-OUTPUT_FILES = st.sampled_from(["out.csv", "out.png", "adir", "afile/x.csv", "no/x.png", "x.xyz"])
-
 
 def _opt(name: str, values: st.SearchStrategy[str]) -> st.SearchStrategy[list[str]]:
     return st.one_of(st.just([]), values.map(lambda v: [name, v]))
 
 
+def _mix(valid: list[str], odd: list[str]) -> st.SearchStrategy[str]:
+    """Mostly valid values (3 in 4), else odd ones."""
+    good = st.sampled_from(valid)
+    return st.one_of(good, good, good, st.sampled_from(odd))
+
+
+OUTPUT_FILES = _mix(
+    ["out.csv", "out.png", "adir/o.pdf"], ["adir", "afile/x.csv", "no/x.png", "x.xyz"]
+)
+
+
 def _common() -> st.SearchStrategy[list[str]]:
     return st.tuples(
         SETS.map(lambda items: [t for item in items for t in ("--set", item)]),
-        st.one_of(st.just([]), st.just(["--config", "config.yaml"])),
+        st.sampled_from([[], [], [], ["--config", "config.yaml"]]),
         st.one_of(st.just([]), st.just(["--json"])),
     ).map(lambda parts: [t for part in parts for t in part])
 
@@ -175,6 +216,7 @@ def _join(*parts: st.SearchStrategy[list[str]]) -> st.SearchStrategy[list[str]]:
 
 
 LISTS = st.one_of(
+    st.lists(_floats(-180, 180), min_size=1, max_size=2).map(",".join),
     st.lists(NUMBERS, min_size=0, max_size=2).map(",".join),
     st.sampled_from(["45", "45,75", "", ",", "x", "1e999"]),
 )
@@ -186,35 +228,33 @@ COMMANDS = st.one_of(
         _common(),
         _opt("--ply-angles", LISTS),
         st.just(["--aspect-ratios"]),
-        st.sampled_from(["6", "5,7", "0", "x"]).map(lambda v: [v]),
-        _opt("--models", st.sampled_from(["WR+TS", "FW+NTS,WR+TS", "XX", ""])),
-        _opt("--sweeps", st.sampled_from(["0", "-30", "80", "nan"])),
+        _mix(["6", "5,7", "1.5"], ["0", "x", "101"]).map(lambda v: [v]),
+        _opt("--models", _mix(["WR+TS", "FW+NTS,WR+TS"], ["XX", ""])),
+        _opt("--sweeps", _mix(["0", "-30", "40"], ["80", "nan"])),
     ),
     _join(
         st.just(["flutter"]),
         _common(),
         st.just(["--points"]),
-        st.sampled_from(["2", "3", "1", "0", "-3", "2.5", "1e9", "20001", "x"]).map(lambda v: [v]),
-        _opt("--mach-min", st.sampled_from(["1.05", "2", "0.5", "1e300", "nan", "21"])),
-        _opt("--mach-max", st.sampled_from(["2.2", "3", "1.0", "1e300", "inf", "20"])),
-        _opt("--speed-min", st.sampled_from(["20", "0", "-1", "1e300"])),
-        _opt("--speed-max", st.sampled_from(["60", "1e9", "x"])),
+        _mix(["2", "3"], ["1", "0", "-3", "2.5", "1e9", "20001", "x"]).map(lambda v: [v]),
+        _opt("--mach-min", _mix(["1.05", "2", "1.5"], ["0.5", "1e300", "nan", "21"])),
+        _opt("--mach-max", _mix(["2.2", "3", "20"], ["1.0", "1e300", "inf"])),
+        _opt("--speed-min", _mix(["20", "5"], ["0", "-1", "1e300"])),
+        _opt("--speed-max", _mix(["60", "300"], ["1e9", "x"])),
         _opt("--plot", OUTPUT_FILES),
     ),
     _join(
         st.just(["response"]),
         _common(),
-        st.sampled_from([["--event", "gust"], ["--event", "boom"], ["--event", "x"], []]),
+        st.sampled_from([["--event", "gust"], ["--event", "boom"]] * 3 + [["--event", "x"], []]),
         st.just(["--duration-tau"]),
-        st.sampled_from(["1", "5", "20", "2e7", "0", "-5", "inf", "x"]).map(lambda v: [v]),
-        _opt("--dt-tau", st.sampled_from(["0.1", "0.5", "10", "11", "0", "1e-9", "nan"])),
+        _mix(["1", "5", "20"], ["2e7", "0", "-5", "inf", "x"]).map(lambda v: [v]),
+        _opt("--dt-tau", _mix(["0.1", "0.5", "10"], ["11", "0", "1e-9", "nan"])),
         _opt("--csv", OUTPUT_FILES),
         _opt("--plot", OUTPUT_FILES),
     ),
 )
-EXTRA = st.lists(
-    st.sampled_from(["--bogus", "--set", "--config", "-h", "--points", "1", "x=1"]), max_size=1
-)
+EXTRA = st.sampled_from([[]] * 6 + [[t] for t in ("--bogus", "--set", "--config", "-h", "x=1")])
 CASES = st.tuples(COMMANDS, EXTRA, CONFIG_TEXTS)
 
 
