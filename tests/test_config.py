@@ -4,6 +4,7 @@ import pytest
 import yaml
 
 from wing_env.config import ConfigError, WingConfig, apply_overrides, load_config
+from wing_env.config_core import MAX_YAML_BYTES, load_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -73,3 +74,121 @@ def test_degrees_converted_once():
     cfg = apply_overrides(WingConfig(), ["wing.ply_angle_deg=90", "wing.sweep_deg=-30"])
     assert cfg.wing.ply_angle_rad == pytest.approx(1.5707963267948966)
     assert cfg.wing.sweep_rad == pytest.approx(-0.5235987755982988)
+
+
+# --------------------------------------------------------------------------- strict reader
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("wing:\n  chord: 0.7\n  chord: 0.8\n", "line 3: duplicate key 'chord'"),
+        ("wing: " + "[" * 100 + "]" * 100 + "\n", "nesting deeper than 12 levels"),
+        ("wing: " + "{a: " * 50 + "1" + "}" * 50 + "\n", "nesting deeper than 12 levels"),
+        ("a: &x [1, 2]\nb: *x\n", "aliases (*name) are not allowed"),
+        ("1: 2\n", "key 1: keys must be strings"),
+        ("wing: 5\n", "wing = 5: expected a mapping of keys (a block)"),
+        ("wing: [1, 2]\n", "wing = (1, 2): expected a mapping of keys (a block)"),
+        ("wing: {aspect_ratio: true}\n", "wing.aspect_ratio = True: expected a number"),
+        ("wing: {aspect_ratio: '7'}\n", "wing.aspect_ratio = '7': expected a number"),
+        ("wing: {aspect_ratio: 0x10}\n", "wing.aspect_ratio = '0x10': expected a number"),
+        ("wing: {aspect_ratio: 1_0}\n", "wing.aspect_ratio = '1_0': expected a number"),
+        ("wing: {aspect_ratio: .inf}\n", "wing.aspect_ratio = inf: expected a finite number"),
+        ("wing: {n_plies: 6.0}\n", "wing.n_plies = 6.0: expected an integer"),
+        ("wing: {n_plies: true}\n", "wing.n_plies = True: expected an integer"),
+        ("wing: {section: 5}\n", "wing.section = 5"),
+        ("wing: {spam: 1}\n", "wing.spam: unknown key (allowed: aspect_ratio, chord, depth"),
+        ("- 1\n", "top level must be a mapping of blocks, got list"),
+    ],
+)
+def test_strict_yaml_and_numbers(tmp_path, text, message):
+    p = tmp_path / "c.yaml"
+    p.write_text(text)
+    with pytest.raises(ConfigError) as exc:
+        load_config(p)
+    assert message in str(exc.value)
+    assert "\n" not in str(exc.value)
+
+
+def test_yaml_scalars_resolve_as_documented():
+    assert load_yaml("[7, -3, 2.5, 1e-3, 1E5, .inf, true, null, ~]") == [
+        7,
+        -3,
+        2.5,
+        1e-3,
+        1e5,
+        float("inf"),
+        True,
+        None,
+        None,
+    ]
+    assert load_yaml("[0x10, 0o7, 1_000, '1:30', yes, on, '2.5']") == [
+        "0x10",
+        "0o7",
+        "1_000",
+        "1:30",
+        "yes",
+        "on",
+        "2.5",
+    ]
+    assert load_yaml("!!float 3e5") == 3e5
+
+
+def test_oversized_special_and_binary_files(tmp_path):
+    big = tmp_path / "big.yaml"
+    big.write_text("# " + "x" * (MAX_YAML_BYTES + 10) + "\n")
+    with pytest.raises(ConfigError, match="larger than"):
+        load_config(big)
+    with pytest.raises(ConfigError, match="not a regular file"):
+        load_config(tmp_path)
+    binary = tmp_path / "bin.yaml"
+    binary.write_bytes(b"\xff\xfe\x00")
+    with pytest.raises(ConfigError, match="not UTF-8"):
+        load_config(binary)
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_config("bad\0name.yaml")
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("wing.aspect_ratio=2.5", None),
+        ("wing.aspect_ratio='\"2.5\"'", "wing.aspect_ratio = '2.5': expected a number"),
+        ("wing.aspect_ratio='2.5'", "wing.aspect_ratio = '2.5': expected a number"),
+        ("structure.n_shape=true", "structure.n_shape = True: expected an integer"),
+        ("structure.n_shape=1e1", "structure.n_shape = 10.0: expected an integer"),
+        ("wing.aspect_ratio=1e400", "wing.aspect_ratio = inf: expected a finite number"),
+        ("wing.aspect_ratio=[", "not a valid value"),
+        ("wing.aspect_ratio=*a", "aliases"),
+        ("wing.aspect_ratio.x=1", "wing.aspect_ratio is a value, not a block"),
+        ("wing..x=1", "key 'wing..x'"),
+        ("wing.aspect_ratio", "expected dotted.key=value"),
+    ],
+)
+def test_override_values_are_strict_yaml_scalars(override, message):
+    if message is None:
+        assert apply_overrides(WingConfig(), [override.replace("'", "")]).wing.aspect_ratio == 2.5
+        return
+    with pytest.raises(ConfigError) as exc:
+        apply_overrides(WingConfig(), [override.replace("'\"2.5\"'", '"2.5"')])
+    assert message in str(exc.value)
+
+
+def test_numpy_scalars_are_plain_numbers():
+    import numpy as np
+
+    cfg = WingConfig().with_updates(
+        {"structure.n_shape": np.int64(8), "wing.sweep_deg": np.float64(5)}
+    )
+    assert cfg.structure.n_shape == 8 and type(cfg.structure.n_shape) is int
+    with pytest.raises(ConfigError, match="expected an integer"):
+        WingConfig().with_updates({"structure.n_shape": np.bool_(True)})
+
+
+def test_wing_and_scenario_share_one_core():
+    from wing_env import config_core
+    from wing_env.envs import scenario
+
+    assert issubclass(WingConfig, config_core.Block)
+    assert issubclass(scenario.ScenarioConfig, config_core.Block)
+    assert ConfigError is config_core.ConfigError and issubclass(ConfigError, ValueError)

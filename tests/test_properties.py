@@ -68,6 +68,11 @@ invalid = st.one_of(
     st.tuples(st.just("gust.duration"), st.floats(-1e3, 0.0)),
     st.tuples(st.just("structure.model"), st.text(min_size=1, max_size=8)),
     st.tuples(st.just("wing.ply_angle_deg"), st.just(float("nan"))),
+    # strict numbers: no bools, no numeric strings, no floats for counts, no infinities
+    st.tuples(st.just("structure.n_shape"), st.booleans() | st.integers(3, 12).map(float)),
+    st.tuples(st.just("wing.aspect_ratio"), st.floats(1.0, 20.0).map(repr) | st.booleans()),
+    st.tuples(st.just("wing.chord"), st.sampled_from([float("inf"), -float("inf"), "0x10"])),
+    st.tuples(st.just("aero.n_lags"), st.integers(1, 8).map(str)),
 )
 
 

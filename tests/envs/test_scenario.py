@@ -76,3 +76,35 @@ def test_unknown_scenario_and_files():
 def test_mach_grid():
     assert MachRange(low=1.5, high=1.8, step=0.1).grid == (1.5, 1.6, 1.7, 1.8)
     assert MachRange(low=2.0, high=2.0).grid == (2.0,)
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("events.gust.count=[true, 1]", r"events\.gust\.count\[0\] = True: expected an integer"),
+        ("events.gust.count=[1.0, 2]", r"events\.gust\.count\[0\] = 1\.0: expected an integer"),
+        ("duration=.inf", r"duration = inf: expected a finite number"),
+        ("dt='0.001'", r"dt = '0\.001': expected a number"),
+        ("reward.q_w=0x10", r"reward\.q_w = '0x10': expected a number"),
+        ("observation.events=1", r"observation\.events = 1: expected true or false"),
+        ("events=3", r"events = 3: expected a mapping of keys \(a block\)"),
+        ("events.gust=[1, 2]", r"events\.gust = \(1, 2\): expected a mapping"),
+        ("name=a/b", r"name = 'a/b': must be a non-blank name"),
+        ("name=" + "n" * 65, r"name = 'nnn.*: must be at most 64 characters"),
+        ('description="two\\nlines"', r"description = 'two\\nlines': must be at most 500"),
+    ],
+)
+def test_strict_numbers_and_names(override, message):
+    with pytest.raises(ConfigError, match=message) as exc:
+        load_scenario("gust", [override])
+    assert "\n" not in str(exc.value)
+
+
+def test_scenario_file_is_read_strictly(tmp_path):
+    p = tmp_path / "s.yaml"
+    p.write_text("dt: 0.001\ndt: 0.002\n")
+    with pytest.raises(ConfigError, match="duplicate key 'dt'"):
+        load_scenario(p)
+    p.write_text("events: 5\n")
+    with pytest.raises(ConfigError, match="events = 5: expected a mapping"):
+        load_scenario(p)
