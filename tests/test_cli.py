@@ -175,6 +175,11 @@ BAD_COMMAND_LINES = [
     ("flutter --points 0x10", "argument --points: '0x10'"),
     ("flutter --mach-min 3 --mach-max 2", "--mach-min/--mach-max = 3/2"),
     ("flutter --set aero.theory=incompressible --speed-max 1e9", "argument --speed-max"),
+    ("flutter --set aero.theory=piston --mach-min 1.0 --mach-max 1.1", "need 1 < min < max"),
+    (
+        "modes --set wing.chord=100 --set wing.depth=1e-300 --set wing.wall_thickness=1e-301",
+        "not positive definite in floating point",
+    ),
     # memory estimated before allocating
     ("response --event gust --duration-tau 2e7", "4e+08 samples"),
     ("response --event boom --set boom.tau_p=1e-9", "boom.tau_p = 1e-09"),
@@ -201,6 +206,10 @@ BAD_COMMAND_LINES = [
     ("benchmark --name " + "a" * 80, "argument --name"),
     ("train --scenario " + "s" * 300 + " --timesteps 10", "scenario = "),
     ("benchmark --controllers lqr,mpc --episodes 1", "--controllers = 'lqr,mpc': unknown 'mpc'"),
+    ("evaluate --controller lqr,ppo --model adir", "--model = 'adir': expected a trained run"),
+    ("evaluate --controller ppo --model missing", "--model = 'missing'"),
+    ("train --out afile --timesteps 10", "argument --out: 'afile': 'afile' is not a folder"),
+    ("train --out afile/x --timesteps 10", "argument --out: 'afile/x': cannot use"),
     # agent YAML
     ("train --agent-config agent_unknown.yaml", "bogus: unknown key (allowed: batch_size"),
     ("train --agent-config agent_inf.yaml", "n_timesteps = inf: expected a finite number"),

@@ -147,6 +147,18 @@ VALID_SETS = st.one_of(
     _floats(0.5, 100.0).map(lambda v: f"boom.tau_p={v}"),
     _floats(1.0, 2.0).map(lambda v: f"boom.r={v}"),
     _floats(0.0, 0.9).map(lambda v: f"control.span_start={v}"),
+    # degenerate but in range
+    _floats(1e-300, 1e-3).map(lambda v: f"wing.depth={v}"),
+    _floats(1e-300, 1e-3).map(lambda v: f"wing.wall_thickness={v}"),
+    _floats(1e-300, 1e-3).map(lambda v: f"flight.air_density={v}"),
+    _floats(1e-300, 1.0).map(lambda v: f"material.G12={v}"),
+    _floats(1e-300, 1e3).map(lambda v: f"material.rho={v}"),
+    st.sampled_from(["1e-300", "1e14", "1"]).map(
+        lambda v: (
+            f"beam={{EI: {v}, GJ: 1e6, mass_per_length: 10, polar_inertia: 1, "
+            f"shear_stiffness: {v}}}"
+        )
+    ),
 )
 ODD_SETS = st.tuples(KEYS, YAML_VALUES).map(lambda kv: f"{kv[0]}={kv[1]}")
 SETS = st.lists(st.one_of(VALID_SETS, VALID_SETS, VALID_SETS, ODD_SETS), max_size=3)
@@ -237,9 +249,9 @@ COMMANDS = st.one_of(
         _common(),
         st.just(["--points"]),
         _mix(["2", "3"], ["1", "0", "-3", "2.5", "1e9", "20001", "x"]).map(lambda v: [v]),
-        _opt("--mach-min", _mix(["1.05", "2", "1.5"], ["0.5", "1e300", "nan", "21"])),
+        _opt("--mach-min", _mix(["1.05", "2", "1.5"], ["0.5", "1.0", "1e300", "nan", "21"])),
         _opt("--mach-max", _mix(["2.2", "3", "20"], ["1.0", "1e300", "inf"])),
-        _opt("--speed-min", _mix(["20", "5"], ["0", "-1", "1e300"])),
+        _opt("--speed-min", _mix(["20", "5"], ["0", "-1", "1e300", "1e-300"])),
         _opt("--speed-max", _mix(["60", "300"], ["1e9", "x"])),
         _opt("--plot", OUTPUT_FILES),
     ),

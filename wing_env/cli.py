@@ -161,6 +161,41 @@ def _output_file(option: str, plot: bool = False) -> Callable[[str], Path]:
     return parse
 
 
+def _output_folder(text: str) -> Path:
+    """An argparse type: a folder to create or reuse (its nearest existing ancestor writable)."""
+    shown = short_repr(text, 120)
+    if not text or "\0" in text or len(text) > 4096:
+        raise argparse.ArgumentTypeError(f"{shown}: expected a folder path")
+    path = Path(text)
+    probe = path
+    while True:
+        try:
+            st = probe.stat()
+            break
+        except FileNotFoundError:
+            if probe.parent == probe:
+                raise argparse.ArgumentTypeError(f"{shown}: no existing folder above it") from None
+            probe = probe.parent
+        except OSError as exc:
+            raise argparse.ArgumentTypeError(f"{shown}: cannot use ({exc.strerror})") from None
+    if not stat.S_ISDIR(st.st_mode):
+        raise argparse.ArgumentTypeError(f"{shown}: {str(probe)!r} is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"{shown}: folder {str(probe)!r} is not writable")
+    return path
+
+
+def _check_model(model: str) -> None:
+    """A trained run folder (with model.zip) or a model .zip file must exist."""
+    path = Path(model)
+    target = path / "model.zip" if path.is_dir() else path
+    if not target.is_file() or target.suffix != ".zip":
+        raise UserError(
+            f"--model = {short_repr(model)}: expected a trained run folder with model.zip "
+            "(or a model .zip file)"
+        )
+
+
 def _float_list(
     text: str, name: str, lo: float | None = None, hi: float | None = None, max_len: int = 200
 ) -> list[float]:
@@ -326,10 +361,11 @@ def cmd_flutter(args: argparse.Namespace) -> int:
             raise UserError(f"--speed-min/--speed-max = {lo:g}/{hi:g}: need min < max [m/s]")
     else:
         lo, hi = args.mach_min, args.mach_max
-        floor = 1.0 if cfg.aero.theory == "piston" else 1.05
-        if not floor <= lo < hi:
+        piston = cfg.aero.theory == "piston"
+        if not ((lo > 1.0) if piston else (lo >= 1.05)) or not lo < hi:
+            need = "1 < min < max" if piston else "1.05 <= min < max"
             raise UserError(
-                f"--mach-min/--mach-max = {lo:g}/{hi:g}: need {floor} <= min < max "
+                f"--mach-min/--mach-max = {lo:g}/{hi:g}: need {need} "
                 f"(for aero.theory = {cfg.aero.theory})"
             )
     res, a = flutter(cfg, lo, hi, args.points)
@@ -438,6 +474,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             f"--controller = {','.join(models)}: a learned controller needs --model "
             "(a trained run folder)"
         )
+    if models:
+        _check_model(args.model)
     if args.seed + args.episodes > MAX_SEED:
         raise UserError(f"--seed + --episodes = {args.seed + args.episodes}: allowed <= {MAX_SEED}")
     _check_scenarios([args.scenario])
@@ -660,7 +698,11 @@ def build_parser() -> argparse.ArgumentParser:
         type=_number("int", 1, 10**12),
         help="total env steps (default: the agent config)",
     )
-    p.add_argument("--out", help="run folder (default runs/<algo>-<scenario>); resumed if present")
+    p.add_argument(
+        "--out",
+        type=_output_folder,
+        help="run folder (default runs/<algo>-<scenario>); resumed if present",
+    )
     p.add_argument("--agent-config", metavar="FILE", help="rl-zoo3 style hyperparameter YAML")
     p.add_argument(
         "--n-envs",

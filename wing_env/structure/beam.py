@@ -22,6 +22,7 @@ import numpy as np
 from numpy.polynomial import Legendre
 from scipy import linalg
 
+from wing_env.config_core import ConfigError
 from wing_env.structure.section import SectionProperties
 
 __all__ = ["BeamModel", "FieldMatrices", "beam_model", "field_matrices"]
@@ -245,15 +246,21 @@ def beam_model(
         )
     K = 0.5 * (K + K.T)
     M = 0.5 * (M + M.T)
+    # A valid but degenerate input (e.g. a section 1e-300 m deep) gives matrices that are not
+    # positive definite in floating point: a user error (ConfigError), not a library bug.
     try:
         w2, vec = linalg.eigh(K, M, subset_by_index=[0, n_modes - 1])
-    except linalg.LinAlgError as exc:
-        raise ValueError(
-            f"structure: the {model} mass or stiffness matrix is not positive definite "
-            f"(n_shape = {n_shape}): {exc}"
+    except linalg.LinAlgError:
+        raise ConfigError(
+            f"structure.model = {model}, n_shape = {n_shape}: the section and material values "
+            "give a mass or stiffness matrix that is not positive definite in floating point "
+            "(degenerate dimensions or stiffness ratios)"
         ) from None
     if np.any(w2 <= 0):
-        raise ValueError(f"structure: non-positive stiffness eigenvalue {w2.min():.3g}")
+        raise ConfigError(
+            f"structure.model = {model}: non-positive stiffness eigenvalue {w2.min():.3g} "
+            "(degenerate section or material values)"
+        )
     modal_mass = s.mass_per_length * L * (2.0 * s.semichord) ** 2
     vec = vec * math.sqrt(modal_mass)  # eigh returns M-orthonormal vectors
     # Sign convention: each mode's largest tip component positive (reproducible shapes).
