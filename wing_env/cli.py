@@ -572,7 +572,10 @@ def _add_config_options(p: argparse.ArgumentParser) -> None:
         "--set",
         action="append",
         metavar="KEY=VALUE",
-        help="override a config key, e.g. --set wing.aspect_ratio=7 (repeatable)",
+        help=(
+            "override a config key, e.g. --set wing.aspect_ratio=7 (repeatable); VALUE is one "
+            "strict YAML value: 2.5 is a number, '\"2.5\"' a string"
+        ),
     )
     p.add_argument("--json", action="store_true", help="print JSON on stdout")
 

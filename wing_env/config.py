@@ -1,10 +1,12 @@
 """Typed configuration of a wing, its flight condition and its loads.
 
-Every block is a pydantic model with SI units (degrees only in keys ending ``_deg``). Unknown keys
-and out-of-range values raise :class:`ConfigError`, whose message names the dotted key, the value
-and the allowed range. The defaults are the paper's wing (Qin & Librescu 2003, Table 2 and the
-material data under it: /45_6/, AR = 6, unswept, WR+TS, sea level), so ``WingConfig()`` is the
-default wing and ``configs/wings/paper.yaml`` writes the same values out.
+Every block is a pydantic model with SI units (degrees only in keys ending ``_deg``), on the one
+config core of :mod:`wing_env.config_core` (strict YAML, strict numbers: a bool or a string is not
+a number, counts are integers, no NaN/inf). Unknown keys and out-of-range values raise
+:class:`ConfigError`, whose message names the dotted key, the value and the allowed range.
+The defaults are the paper's wing (Qin & Librescu 2003, Table 2 and the material data under it:
+/45_6/, AR = 6, unswept, WR+TS, sea level), so ``WingConfig()`` is the default wing and
+``configs/wings/paper.yaml`` writes the same values out.
 """
 
 from __future__ import annotations
