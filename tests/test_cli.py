@@ -180,6 +180,7 @@ BAD_COMMAND_LINES = [
         "modes --set wing.chord=100 --set wing.depth=1e-300 --set wing.wall_thickness=1e-301",
         "not positive definite in floating point",
     ),
+    ("flutter --set material.rho=1e-300 --points 2", "structure.n_modes = 5: the section"),
     # memory estimated before allocating
     ("response --event gust --duration-tau 2e7", "4e+08 samples"),
     ("response --event boom --set boom.tau_p=1e-9", "boom.tau_p = 1e-09"),

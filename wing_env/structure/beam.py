@@ -256,6 +256,11 @@ def beam_model(
             "give a mass or stiffness matrix that is not positive definite in floating point "
             "(degenerate dimensions or stiffness ratios)"
         ) from None
+    if w2.shape[0] != n_modes or not (np.all(np.isfinite(w2)) and np.all(np.isfinite(vec))):
+        raise ConfigError(
+            f"structure.n_modes = {n_modes}: the section and material values give "
+            f"{w2.shape[0]} finite modes in floating point (degenerate mass or stiffness values)"
+        )
     if np.any(w2 <= 0):
         raise ConfigError(
             f"structure.model = {model}: non-positive stiffness eigenvalue {w2.min():.3g} "
