@@ -61,7 +61,9 @@ def make_env(scenario: str = "gust", **env_kwargs: Any):
     return gym.make(ENV_ID, scenario=scenario, **env_kwargs)
 
 
-def make_controller(name: str, env: Any, model: str | None = None) -> Controller:
+def make_controller(
+    name: str, env: Any, model: str | None = None, *, trust_pickle: bool = False
+) -> Controller:
     """A controller by name: openloop, lqr, lqg, clairvoyant, or ppo/sac/td3 (needs ``model``).
 
     Parameters
@@ -71,7 +73,9 @@ def make_controller(name: str, env: Any, model: str | None = None) -> Controller
     env : gymnasium.Env
         The env it will run on (model-based controllers read its plant).
     model : str, optional
-        Folder of a trained SB3 run (``model.zip`` and ``vecnormalize.pkl``).
+        Folder of a trained SB3 run (``model.zip`` and ``vecnormalize.json``).
+    trust_pickle : bool
+        Allow an older run's pickled files (see :class:`agents.sb3.SB3Policy`).
     """
     if name == "openloop":
         return OpenLoop()
@@ -85,7 +89,7 @@ def make_controller(name: str, env: Any, model: str | None = None) -> Controller
             raise ValueError(f"controller = {name}: needs --model (a trained run folder)")
         from agents.sb3 import SB3Policy
 
-        return SB3Policy(model, algo=name)
+        return SB3Policy(model, algo=name, env=env, trust_pickle=trust_pickle)
     raise ValueError(f"controller = {name!r}: allowed {', '.join(CONTROLLERS)}")
 
 
@@ -149,13 +153,14 @@ class EpisodeTask:
     model: str | None = None
     env_kwargs: tuple[tuple[str, Any], ...] = ()
     keep_history: bool = False
+    trust_pickle: bool = False
 
 
 def run_task(task: EpisodeTask) -> dict[str, Any]:
     """Execute a task in this process (builds its own env and controller)."""
     env = make_env(task.scenario, **dict(task.env_kwargs))
     try:
-        ctrl = make_controller(task.controller, env, task.model)
+        ctrl = make_controller(task.controller, env, task.model, trust_pickle=task.trust_pickle)
         out = run_episode(env, ctrl, task.seed)
     finally:
         env.close()
@@ -252,8 +257,12 @@ def evaluate(
     models: dict[str, str] | None = None,
     env_kwargs: dict[str, Any] | None = None,
     executor: Any = None,
+    trust_pickle: bool = False,
 ) -> dict[str, Any]:
     """Evaluate controllers on the same seeded episodes of one scenario.
+
+    ``trust_pickle`` allows the learned policies' older pickled files
+    (:class:`agents.sb3.SB3Policy`).
 
     The open loop and the clairvoyant optimum are always run too (the reductions and the
     efficacy are relative to them).
@@ -274,7 +283,7 @@ def evaluate(
     models = models or {}
     kw = tuple(sorted((env_kwargs or {}).items()))
     tasks = [
-        EpisodeTask(scenario, name, seed + i, models.get(name), kw)
+        EpisodeTask(scenario, name, seed + i, models.get(name), kw, trust_pickle=trust_pickle)
         for name in names
         for i in range(episodes)
     ]

@@ -4,10 +4,12 @@ Hyperparameters come from ``configs/agents/<algo>.yaml`` in rl-zoo3's format: on
 env id with ``n_envs``, ``n_timesteps``, ``policy``, ``normalize`` and the algorithm's keyword
 arguments (``policy_kwargs`` as rl-zoo3's ``"dict(...)"`` string, parsed without eval).
 
-A run folder holds ``model.zip`` and ``vecnormalize.pkl`` (the final policy), ``checkpoints/``
-(``model_<steps>_steps.zip`` + ``vecnormalize_<steps>_steps.pkl``, written atomically), ``eval/``
-(EvalCallback logs on a fixed seeded evaluation set), ``tb/`` (tensorboard, when installed) and
-``run.json`` (the resolved settings). Training resumes from the newest checkpoint.
+A run folder holds ``model.zip`` and ``vecnormalize.json`` (the final policy), ``checkpoints/``
+(``model_<steps>_steps.zip`` + ``vecnormalize_<steps>_steps.json``, written atomically), ``eval/``
+(EvalCallback logs on a fixed seeded evaluation set), ``tb/`` (tensorboard, when installed),
+``run.json`` (the resolved settings) and the manifest ``.wing-env-output.json``. Training resumes
+from the newest checkpoint. Nothing is unpickled when loading (``agents.sb3_artefacts``); older
+runs with ``vecnormalize*.pkl`` need ``trust_pickle=True``.
 """
 
 from __future__ import annotations
@@ -17,13 +19,23 @@ import json
 import logging
 import os
 import re
-import tempfile
-import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
+
+from agents.sb3_artefacts import (
+    apply_vecnormalize_stats,
+    find_stats,
+    load_model,
+    prepare_run_folder,
+    read_run_settings,
+    save_model,
+    save_vecnormalize,
+    start_run_folder,
+)
+from wing_env.report.io import ArtefactError
 
 __all__ = ["ALGOS", "SB3Policy", "load_hyperparameters", "train"]
 
@@ -84,39 +96,6 @@ def load_hyperparameters(algo: str, path: str | Path | None = None) -> dict[str,
     return hp
 
 
-def _atomic_save(save, path: Path) -> None:
-    """Call ``save(tmp_path)`` and rename into place (no half-written files)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        save(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _check_zip(path: Path) -> None:
-    """A clear error for a corrupt or truncated model file."""
-    try:
-        with zipfile.ZipFile(path) as zf:
-            bad = zf.testzip()
-    except (zipfile.BadZipFile, OSError) as exc:
-        raise ValueError(f"model file {path}: corrupt or truncated ({exc})") from None
-    if bad is not None:
-        raise ValueError(f"model file {path}: corrupt member {bad}")
-
-
-def _load_vecnormalize(path: Path, venv):
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    try:
-        return VecNormalize.load(str(path), venv)
-    except Exception as exc:  # pickle errors of any kind
-        raise ValueError(f"VecNormalize file {path}: corrupt or truncated ({exc})") from None
-
-
 def latest_checkpoint(out: Path) -> tuple[int, Path] | None:
     """Newest complete checkpoint (steps, model path) of a run folder, if any."""
     ckpts = []
@@ -157,6 +136,7 @@ def train(
     eval_freq: int | None = None,
     checkpoint_freq: int | None = None,
     progress_bar: bool = True,
+    trust_pickle: bool = False,
 ) -> Path:
     """Train (or resume) an SB3 policy on a scenario; returns the run folder.
 
@@ -180,6 +160,8 @@ def train(
         Evaluation set size, and the frequencies in total env steps.
     progress_bar : bool
         Show SB3's progress bar (tqdm / rich).
+    trust_pickle : bool
+        Allow resuming an older run whose statistics are pickles (logs what it trusts).
     """
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
@@ -203,14 +185,25 @@ def train(
         from stable_baselines3.common.noise import NormalActionNoise
 
         hp["action_noise"] = NormalActionNoise(np.zeros(1), noise_std * np.ones(1))
-    out.mkdir(parents=True, exist_ok=True)
+    out, existing = prepare_run_folder(out)
+    resume = latest_checkpoint(out) if existing else None
+    if existing:
+        previous = read_run_settings(out)
+        if previous is not None and previous.get("algo", algo) != algo:
+            raise ArtefactError(
+                f"run folder {out}: trained with algo = {previous['algo']!r}, not {algo!r}"
+            )
+    start_run_folder(out)
     venv = _make_train_env(scenario, n_envs, seed)
     eval_env = VecMonitor(DummyVecEnv([lambda: make_env(scenario)]))  # same wrappers as venv
-    resume = latest_checkpoint(out)
     if normalize:
+        stats = None
         if resume is not None:
-            vn_path = out / "checkpoints" / f"vecnormalize_{resume[0]}_steps.pkl"
-            venv = _load_vecnormalize(vn_path, venv)
+            stats = find_stats(resume[1], trust_pickle, venv.observation_space.shape)
+            if stats is None:
+                raise ArtefactError(f"checkpoint {resume[1]}: its VecNormalize statistics are gone")
+        if stats is not None:
+            venv = apply_vecnormalize_stats(stats, venv)
         else:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=hp.get("gamma", 0.99))
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
@@ -221,8 +214,17 @@ def train(
     except ImportError:
         tb = None
     if resume is not None:
-        _check_zip(resume[1])
-        model = cls.load(str(resume[1]), env=venv, tensorboard_log=tb)
+        model = load_model(
+            resume[1],
+            algo,
+            observation_space=venv.observation_space,
+            action_space=venv.action_space,
+            env=venv,
+            hp=hp,
+            policy=policy,
+            trust_pickle=trust_pickle,
+            tensorboard_log=tb,
+        )
         log.info("resuming %s from %d steps", out, model.num_timesteps)
     else:
         model = cls(policy, venv, seed=seed, verbose=0, tensorboard_log=tb, **hp)
@@ -321,53 +323,76 @@ def _has_progress_bar() -> bool:
 
 
 def _save_run(model, folder: Path, suffix: str) -> None:
-    """model<suffix>.zip and vecnormalize<suffix>.pkl, atomically (VecNormalize first)."""
+    """model<suffix>.zip and vecnormalize<suffix>.json, atomically (statistics first)."""
     vn = model.get_vec_normalize_env()
     if vn is not None:
-        _atomic_save(vn.save, folder / f"vecnormalize{suffix}.pkl")
-    _atomic_save(model.save, folder / f"model{suffix}.zip")
+        save_vecnormalize(vn, folder / f"vecnormalize{suffix}.json")
+    save_model(model, folder / f"model{suffix}.zip")
 
 
 class SB3Policy:
     """A trained SB3 policy with its VecNormalize statistics, as a controller.
 
+    Loading runs no code from the files (``agents.sb3_artefacts``).
+
     Parameters
     ----------
     run : str or Path
-        Run folder (``model.zip``, ``vecnormalize.pkl``) or a ``model.zip`` path.
+        Run folder (``model.zip``, ``vecnormalize.json``, ``run.json``) or a ``model.zip`` path.
     algo : {"ppo", "sac", "td3"}
         Algorithm of the model.
     deterministic : bool
         Use the policy's mean action.
+    env : gymnasium.Env, optional
+        The env it will run on (its spaces are used; default: a fresh env of the run's
+        scenario from ``run.json``).
+    trust_pickle : bool
+        Allow an older run's pickled statistics / model entries (logs what it trusts).
     """
 
     needs_state = False
 
-    def __init__(self, run: str | Path, algo: str = "ppo", deterministic: bool = True) -> None:
-        cls = _algo_class(algo)
+    def __init__(
+        self,
+        run: str | Path,
+        algo: str = "ppo",
+        deterministic: bool = True,
+        *,
+        env: Any = None,
+        trust_pickle: bool = False,
+    ) -> None:
+        _algo_class(algo)
         run = Path(run)
         model_path = run if run.suffix == ".zip" else run / "model.zip"
-        if not model_path.exists():
-            raise ValueError(f"model {model_path}: not found (train one with wing-env train)")
-        _check_zip(model_path)
-        self.name = algo
-        self.model = cls.load(str(model_path), device="cpu")
-        vn_path = model_path.with_name(
-            model_path.name.replace("model", "vecnormalize")
-        ).with_suffix(".pkl")
-        self._mean = self._var = None
-        if vn_path.exists():
-            import pickle
+        if not os.path.lexists(model_path):
+            raise ArtefactError(f"model {model_path}: not found (train one with wing-env train)")
+        settings = read_run_settings(model_path.parent) or {}
+        if settings.get("algo", algo) != algo:
+            raise ArtefactError(
+                f"model {model_path}: trained with algo = {settings['algo']!r}, not {algo!r}"
+            )
+        if env is None:
+            from agents.evaluate import make_env
 
-            try:
-                with vn_path.open("rb") as fh:
-                    vn = pickle.load(fh)
-            except Exception as exc:
-                raise ValueError(f"VecNormalize file {vn_path}: corrupt ({exc})") from None
-            self._mean = np.asarray(vn.obs_rms.mean)
-            self._var = np.asarray(vn.obs_rms.var)
-            self._clip = float(vn.clip_obs)
-            self._eps = float(vn.epsilon)
+            if "scenario" not in settings:
+                raise ArtefactError(f"model {model_path}: no run.json names its scenario")
+            env = make_env(settings["scenario"])
+        self.name = algo
+        self.model = load_model(
+            model_path,
+            algo,
+            observation_space=env.observation_space,
+            action_space=env.action_space,
+            policy=settings.get("policy", "MlpPolicy"),
+            trust_pickle=trust_pickle,
+        )
+        stats = find_stats(model_path, trust_pickle, env.observation_space.shape)
+        self._mean = self._var = None
+        if stats is not None and stats["norm_obs"]:
+            self._mean = stats["obs_rms"]["mean"]
+            self._var = stats["obs_rms"]["var"]
+            self._clip = stats["clip_obs"]
+            self._eps = stats["epsilon"]
         self.deterministic = deterministic
 
     def reset(self, seed: int | None = None, info: dict[str, Any] | None = None) -> None:

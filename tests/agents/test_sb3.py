@@ -26,7 +26,8 @@ def test_short_training_save_load_and_deterministic_eval(algo, tmp_path):
         eval_episodes=1,
     )
     assert (out / "model.zip").exists()
-    assert (out / "vecnormalize.pkl").exists()
+    assert (out / "vecnormalize.json").exists()
+    assert (out / ".wing-env-output.json").exists()
     assert latest_checkpoint(out) is not None
     settings = json.loads((out / "run.json").read_text())
     assert settings["algo"] == algo and settings["timesteps"] == 256

@@ -1,16 +1,14 @@
 """A small report document rendered both as Markdown and as self-contained HTML.
 
 Figures are PNG files next to ``report.md``; the HTML embeds them (base64) so it stands alone.
-A whole report folder is written atomically: into a temporary sibling folder, then renamed.
+A report folder is written by :mod:`wing_env.report.io` (built in a temporary folder, then moved
+into place; only the project's own files are ever replaced).
 """
 
 from __future__ import annotations
 
 import base64
 import html
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -119,36 +117,38 @@ class Document:
         )
 
 
-def write_report_folder(out: str | Path, build) -> Path:
-    """Create the report folder atomically.
+def write_report_folder(out, build, *, overwrite: bool = False) -> Path:
+    """Write a report folder (``report.md``, ``report.html``, its PNGs) without data loss.
 
     Parameters
     ----------
-    out : str or Path
-        Final folder; replaced only when the new report is complete.
+    out : str, Path or wing_env.report.io.OutputFolder
+        Final folder, preferably checked at argument time with
+        :func:`wing_env.report.io.prepare_output_folder`; the rules of that module apply (only
+        the project's own files are ever replaced).
     build : callable
         ``build(tmp_folder) -> Document``: writes its PNGs into ``tmp_folder``.
+    overwrite : bool
+        Used when ``out`` is a path: allow an existing user's folder (files are added only).
 
     Returns
     -------
     Path
         Path of ``report.md`` in the final folder.
     """
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    from wing_env.report.io import (
+        OutputFolder,
+        atomic_write_text,
+        prepare_output_folder,
+        write_output_folder,
+    )
+
+    if not isinstance(out, OutputFolder):
+        out = prepare_output_folder(out, overwrite=overwrite)
+
+    def files(tmp: Path) -> None:
         doc = build(tmp)
-        (tmp / "report.md").write_text(doc.to_markdown())
-        (tmp / "report.html").write_text(doc.to_html(tmp))
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-            os.replace(out, old / "previous")
-            os.replace(tmp, out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out / "report.md"
+        atomic_write_text(tmp / "report.md", doc.to_markdown())
+        atomic_write_text(tmp / "report.html", doc.to_html(tmp))
+
+    return write_output_folder(out, files, kind="report") / "report.md"
