@@ -104,6 +104,7 @@ def run_benchmark(
     workers: int | None = 1,
     out_root: str | Path = "reports",
     runs_root: str | Path | None = None,
+    overwrite: bool = False,
 ) -> Path:
     """Run the benchmark and write ``<out_root>/<name>/``; returns the report.md path.
 
@@ -125,13 +126,23 @@ def run_benchmark(
     out_root : str or Path
         Parent of the report folder.
     runs_root : str or Path, optional
-        Where training runs go (default ``runs/<name>``); existing runs are resumed/reused.
+        Where training runs go (default ``runs/<name>``); existing wing-env runs are
+        resumed/reused.
+    overwrite : bool
+        Allow writing the report into a user's existing non-empty folder (files are added,
+        never replaced; see :mod:`wing_env.report.io`).
+
+    Every output (the report folder, each training run folder) is checked before any work
+    starts; ``name`` must be one plain path component.
     """
+    from agents.sb3_artefacts import prepare_run_folder
     from wing_env.config import WingConfig
     from wing_env.report.document import Document, write_report_folder
-    from wing_env.report.io import atomic_write_text
+    from wing_env.report.io import atomic_write_text, check_name, prepare_output_folder
     from wing_env.report.plots import plot_benchmark_bars, plot_benchmark_histories
 
+    check_name(name, "--name")
+    target = prepare_output_folder(Path(out_root) / name, overwrite=overwrite, option="--name")
     preset = QUICK if quick else FULL
     scenarios = tuple(scenarios or preset["scenarios"])
     episodes = int(episodes or preset["episodes"])
@@ -147,6 +158,8 @@ def run_benchmark(
         for algo in learned
         for sc in scenarios
     ]
+    for t in train_tasks:
+        prepare_run_folder(t.out, option="runs folder")
     log.info("training %d policies", len(train_tasks))
     executor.map(run_train_task, train_tasks)
     models = {(t.algo, t.scenario): t.out for t in train_tasks}
@@ -231,4 +244,4 @@ def run_benchmark(
         atomic_write_text(folder / "results.json", json.dumps(results, indent=2, default=float))
         return doc
 
-    return write_report_folder(Path(out_root) / name, build)
+    return write_report_folder(target, build)

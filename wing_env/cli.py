@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from wing_env.config import ConfigError, WingConfig, load_config
+from wing_env.report.io import ArtefactError, OutputError, check_output_file
 
 __all__ = ["main"]
 
@@ -47,6 +48,22 @@ def _print_json(payload: Any) -> None:
         return obj
 
     print(json.dumps(clean(payload), indent=2))
+
+
+def _check_file_outputs(args: argparse.Namespace, names: Sequence[str]) -> None:
+    """Probe every file output before computing (distinct, writable, nothing replaced)."""
+    import os
+
+    seen: dict[str, str] = {}
+    for name in names:
+        value = getattr(args, name)
+        if not value:
+            continue
+        path = os.path.abspath(value)
+        if path in seen:
+            raise UserError(f"--{name} = {value}: the same file as --{seen[path]}")
+        seen[path] = name
+        check_output_file(value, overwrite=args.overwrite, option=f"--{name}")
 
 
 def _fmt(value: float | None, spec: str = ".4f") -> str:
@@ -150,6 +167,8 @@ def cmd_flutter(args: argparse.Namespace) -> int:
             raise UserError(f"--mach-min/--mach-max = {lo}/{hi}: need {floor} <= min < max")
     if not 2 <= args.points <= 20000:
         raise UserError(f"--points = {args.points}: allowed range [2, 20000]")
+    if args.plot:
+        check_output_file(args.plot, overwrite=args.overwrite, option="--plot")
     res, a = flutter(cfg, lo, hi, args.points)
     if incompressible:
         v_f = res.flutter_value
@@ -188,6 +207,7 @@ def cmd_response(args: argparse.Namespace) -> int:
     from wing_env.pipeline import event_response
 
     cfg = _config(args)
+    _check_file_outputs(args, ("csv", "plot"))
     res = event_response(cfg, args.event, args.duration_tau, args.dt_tau)
     series = ("tau", "w_tip_hat", "phi_tip", "theta_x_tip")
     if args.csv:
@@ -214,9 +234,11 @@ def cmd_response(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Regenerate the paper-reproduction report."""
+    from wing_env.report.io import prepare_output_folder
     from wing_env.report.reproduce import write_reproduction_report
 
-    path = write_reproduction_report(args.out, quick=args.quick)
+    target = prepare_output_folder(args.out, overwrite=args.overwrite, option="--out")
+    path = write_reproduction_report(target, quick=args.quick)
     print(f"report written to {path}")
     return 0
 
@@ -224,10 +246,12 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 def cmd_train(args: argparse.Namespace) -> int:
     """Train (or resume) an SB3 policy."""
     from agents.sb3 import train
+    from agents.sb3_artefacts import prepare_run_folder
 
     if args.timesteps is not None and args.timesteps < 1:
         raise UserError(f"--timesteps = {args.timesteps}: must be >= 1")
     out = args.out or f"runs/{args.algo}-{args.scenario}"
+    prepare_run_folder(out, option="--out")
     path = train(
         args.algo,
         args.scenario,
@@ -238,6 +262,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         n_envs=args.n_envs,
         checkpoint_freq=args.checkpoint_freq,
         progress_bar=not args.no_progress,
+        trust_pickle=args.trust_pickle,
     )
     print(f"model written to {path}/model.zip")
     return 0
@@ -250,6 +275,14 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
     names = [c.strip() for c in args.controller.split(",") if c.strip()]
     models = {n: args.model for n in names if n in ("ppo", "sac", "td3")}
+    if models and args.model:
+        from agents.evaluate import make_env
+        from agents.sb3 import SB3Policy
+
+        env = make_env(args.scenario)  # check the model files once, before any episode
+        for algo in models:
+            SB3Policy(args.model, algo=algo, env=env, trust_pickle=args.trust_pickle)
+        env.close()
     res = evaluate(
         names,
         args.scenario,
@@ -257,6 +290,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         args.seed,
         models=models,
         executor=make_executor(args.backend, args.workers),
+        trust_pickle=args.trust_pickle,
     )
     if args.json:
         _print_json(res)
@@ -290,6 +324,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         backend=args.backend,
         workers=args.workers,
         out_root=args.out,
+        overwrite=args.overwrite,
     )
     print(f"report written to {path}")
     return 0
@@ -327,6 +362,24 @@ def _add_config_options(p: argparse.ArgumentParser) -> None:
         help="override a config key, e.g. --set wing.aspect_ratio=7 (repeatable)",
     )
     p.add_argument("--json", action="store_true", help="print JSON on stdout")
+
+
+def _add_overwrite_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing output file; write into a folder wing-env did not create "
+        "(only wing-env's own files are ever replaced)",
+    )
+
+
+def _add_trust_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="allow loading pickled files of older runs (vecnormalize*.pkl): unpickling can run "
+        "arbitrary code, use only for files you trust",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -372,6 +425,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--points", type=int, default=200, help="sweep points before refinement")
     p.add_argument("--plot", metavar="FILE.png", help="write a root-locus / V-g plot")
+    _add_overwrite_option(p)
     p.set_defaults(func=cmd_flutter)
 
     p = sub.add_parser("response", help="tip response to a sharp-edged gust or a sonic boom")
@@ -388,6 +442,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dt-tau", type=float, default=0.05, help="sampling step in tau [-]")
     p.add_argument("--csv", metavar="FILE", help="write tau and the tip histories as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="write a plot of the tip histories")
+    _add_overwrite_option(p)
     p.set_defaults(func=cmd_response)
 
     p = sub.add_parser("bench-speed", help="env-steps/s of the vector env vs its ceiling")
@@ -399,6 +454,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="paper-reproduction report (Markdown, HTML, plots)")
     p.add_argument("--out", default="reports/paper", help="output folder")
     p.add_argument("--quick", action="store_true", help="coarser grids (for CI)")
+    _add_overwrite_option(p)
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("train", help="train an SB3 policy (PPO, SAC, TD3) on a scenario")
@@ -411,6 +467,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n-envs", type=int, help="parallel envs (default: the agent config)")
     p.add_argument("--checkpoint-freq", type=int, help="env steps between checkpoints")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_trust_option(p)
     p.set_defaults(func=cmd_train)
 
     p = sub.add_parser("evaluate", help="evaluate controllers on seeded episodes")
@@ -426,6 +483,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="executor")
     p.add_argument("--workers", type=int, default=1, help="worker processes")
     p.add_argument("--json", action="store_true", help="print JSON on stdout")
+    _add_trust_option(p)
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("benchmark", help="controllers x scenarios x seeds -> report")
@@ -443,6 +501,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="first seed")
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="executor")
     p.add_argument("--workers", type=int, default=1, help="worker processes")
+    _add_overwrite_option(p)
     p.set_defaults(func=cmd_benchmark)
     return parser
 
@@ -457,7 +516,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     try:
         return int(args.func(args) or 0)
-    except (ConfigError, UserError, ValueError) as exc:
+    except (ConfigError, UserError, OutputError, ArtefactError, ValueError) as exc:
         msg = " ".join(str(exc).split())
         print(f"wing-env: error: {msg}", file=sys.stderr)
         return 2

@@ -58,8 +58,11 @@ class OutputError(ValueError):
 
 
 class ArtefactError(ValueError):
-    """A file the project would load (model, statistics, checkpoint, run.json) is corrupt,
-    truncated, or would need unpickling (running code) without the user's opt-in."""
+    """A file the project loads is corrupt, truncated, or would need unpickling (running code).
+
+    Covers models, VecNormalize statistics, checkpoints and ``run.json``; unpickling needs the
+    user's opt-in (``--trust-pickle``).
+    """
 
 
 def _umask() -> int:

@@ -17,6 +17,7 @@ from wing_env.aero import indicial
 from wing_env.config import WingConfig, load_config
 from wing_env.pipeline import event_response, flutter
 from wing_env.report.document import Document, write_report_folder
+from wing_env.report.io import OutputFolder, prepare_output_folder
 from wing_env.report.plots import (
     plot_indicial_fits,
     plot_root_locus,
@@ -337,21 +338,28 @@ def _flutter(doc: Document, folder: Path, base: WingConfig, quick: bool) -> None
     doc.figure("root_locus_45.png", "Root locus and damping of the tracked branches, θ = 45°")
 
 
-def write_reproduction_report(out: str | Path = "reports/paper", quick: bool = False) -> Path:
-    """Regenerate the paper-reproduction report (Markdown, HTML, PNG) atomically.
+def write_reproduction_report(
+    out: str | Path | OutputFolder = "reports/paper", quick: bool = False, overwrite: bool = False
+) -> Path:
+    """Regenerate the paper-reproduction report (Markdown, HTML, PNG).
 
     Parameters
     ----------
-    out : str or Path
-        Output folder (replaced when complete).
+    out : str, Path or OutputFolder
+        Output folder, checked before any computation (:func:`prepare_output_folder`): absent,
+        empty, or written by wing-env (its files are replaced, nobody else's).
     quick : bool
         Coarser sweeps and shorter responses (for CI and the quick start).
+    overwrite : bool
+        Allow a user's existing non-empty folder (files are added, never replaced).
 
     Returns
     -------
     Path
         The ``report.md`` written.
     """
+    if not isinstance(out, OutputFolder):
+        out = prepare_output_folder(out, overwrite=overwrite, option="out")
     base = WingConfig()
 
     def build(folder: Path) -> Document:
