@@ -150,7 +150,6 @@ def run_benchmark(
         timesteps = preset["timesteps"]
     names = list(dict.fromkeys(["openloop", *controllers, "clairvoyant"]))
     learned = [c for c in names if c not in MODEL_BASED]
-    executor = make_executor(backend, workers) if backend != "local" else LocalExecutor(workers)
     runs_root = Path(runs_root or Path("runs") / name)
 
     train_tasks = [
@@ -160,6 +159,7 @@ def run_benchmark(
     ]
     for t in train_tasks:
         prepare_run_folder(t.out, option="runs folder")
+    executor = make_executor(backend, workers) if backend != "local" else LocalExecutor(workers)
     log.info("training %d policies", len(train_tasks))
     executor.map(run_train_task, train_tasks)
     models = {(t.algo, t.scenario): t.out for t in train_tasks}

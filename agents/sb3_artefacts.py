@@ -131,7 +131,9 @@ def start_run_folder(out: Path) -> None:
     _mkdirs(out)
     owned = read_marker(out)
     if owned is None:
-        if any(e.name != MARKER for e in os.scandir(out)):
+        with os.scandir(out) as it:
+            foreign = any(e.name != MARKER for e in it)
+        if foreign:
             raise OutputError(f"run folder {out}: not empty and not a wing-env run folder")
         write_marker(out, RUN_ENTRIES, "run")
 

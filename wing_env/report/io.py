@@ -88,8 +88,8 @@ def _kind(mode: int) -> str:
 def _lstat(path: Path) -> os.stat_result | None:
     try:
         return os.lstat(path)
-    except FileNotFoundError:
-        return None
+    except (FileNotFoundError, NotADirectoryError):
+        return None  # absent (NotADirectoryError: a file is in the way above it)
     except OSError as exc:
         raise OutputError(f"output {path}: cannot inspect ({exc.strerror})") from None
 
@@ -328,7 +328,7 @@ def prepare_output_folder(
     owned = read_marker(folder)
     if owned is not None:
         state = "ours"
-    elif not any(os.scandir(folder)):
+    elif _is_empty(folder):
         state = "empty"
     elif overwrite:
         state = "foreign"
@@ -339,6 +339,11 @@ def prepare_output_folder(
         )
     _probe_dir(folder, option, shown)
     return OutputFolder(folder, state, tuple(owned or ()), shown, option)
+
+
+def _is_empty(folder: Path) -> bool:
+    with os.scandir(folder) as it:
+        return not any(True for _ in it)
 
 
 def _commit_into(target: OutputFolder, tmp: Path, new: list[str], kind: str) -> None:
