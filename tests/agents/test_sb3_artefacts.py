@@ -51,6 +51,7 @@ def run(tmp_path_factory):
         config=cfg,
         checkpoint_freq=32,
         eval_episodes=1,
+        eval_freq=10**6,  # no evaluation episodes: only the artefacts matter here
         progress_bar=False,
     )
     return out, cfg
@@ -231,7 +232,7 @@ def test_crafted_checkpoint_is_refused_on_resume(copy, run, tmp_path, capsys):
 
 def test_resume_after_checks_still_works(copy, run):
     before = latest_checkpoint(copy)[0]
-    train("ppo", "gust", 0, 128, copy, config=run[1], eval_episodes=1, progress_bar=False)
+    train("ppo", "gust", 0, 128, copy, config=run[1], eval_freq=10**6, progress_bar=False)
     from stable_baselines3 import PPO
 
     model = PPO.load(str(copy / "model.zip"))
