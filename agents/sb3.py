@@ -30,6 +30,7 @@ from agents.sb3_artefacts import (
     find_stats,
     load_model,
     prepare_run_folder,
+    read_model_data,
     read_run_settings,
     save_model,
     save_vecnormalize,
@@ -366,6 +367,7 @@ class SB3Policy:
         model_path = run if run.suffix == ".zip" else run / "model.zip"
         if not os.path.lexists(model_path):
             raise ArtefactError(f"model {model_path}: not found (train one with wing-env train)")
+        data = read_model_data(model_path)  # the model file first: corrupt is corrupt
         settings = read_run_settings(model_path.parent) or {}
         if settings.get("algo", algo) != algo:
             raise ArtefactError(
@@ -385,6 +387,7 @@ class SB3Policy:
             action_space=env.action_space,
             policy=settings.get("policy", "MlpPolicy"),
             trust_pickle=trust_pickle,
+            data=data,
         )
         stats = find_stats(model_path, trust_pickle, env.observation_space.shape)
         self._mean = self._var = None

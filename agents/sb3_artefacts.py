@@ -46,6 +46,7 @@ __all__ = [
     "load_model",
     "load_vecnormalize_stats",
     "prepare_run_folder",
+    "read_model_data",
     "read_run_settings",
     "save_model",
     "save_vecnormalize",
@@ -321,7 +322,7 @@ def save_model(model, path: Path) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def _read_model_data(path: Path) -> dict[str, Any]:
+def read_model_data(path: Path) -> dict[str, Any]:
     """Validate a model.zip (sizes, CRCs, JSON ``data``, weights loadable as plain tensors)."""
     import torch
 
@@ -462,6 +463,7 @@ def load_model(
     policy: str = "MlpPolicy",
     trust_pickle: bool = False,
     device: str = "cpu",
+    data: dict[str, Any] | None = None,
     **kwargs: Any,
 ):
     """Load an SB3 model without unpickling anything from the file (see the module notes).
@@ -484,6 +486,8 @@ def load_model(
         Allow unpickling entries we cannot rebuild (logs a warning naming them).
     device : str
         Torch device.
+    data : dict, optional
+        The checked ``data`` entry from :func:`read_model_data` (read here when None).
     **kwargs
         Passed to ``cls.load`` (e.g. ``tensorboard_log``).
     """
@@ -492,7 +496,7 @@ def load_model(
     cls = _algo_class(algo)
     path = Path(path)
     where = f"model file {path}"
-    data = _read_model_data(path)
+    data = read_model_data(path) if data is None else data
     objects = _custom_objects(
         data, cls, policy, observation_space, action_space, hp, trust_pickle, where
     )
