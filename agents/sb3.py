@@ -186,7 +186,7 @@ def train(
         from stable_baselines3.common.noise import NormalActionNoise
 
         hp["action_noise"] = NormalActionNoise(np.zeros(1), noise_std * np.ones(1))
-    out, existing = prepare_run_folder(out)
+    out, existing = prepare_run_folder(out, trust_pickle=trust_pickle)
     resume = latest_checkpoint(out) if existing else None
     if existing:
         previous = read_run_settings(out)
@@ -194,7 +194,7 @@ def train(
             raise ArtefactError(
                 f"run folder {out}: trained with algo = {previous['algo']!r}, not {algo!r}"
             )
-    start_run_folder(out)
+    start_run_folder(out, adopt=trust_pickle)
     venv = _make_train_env(scenario, n_envs, seed)
     eval_env = VecMonitor(DummyVecEnv([lambda: make_env(scenario)]))  # same wrappers as venv
     if normalize:

@@ -50,6 +50,7 @@ __all__ = [
     "read_run_settings",
     "save_model",
     "save_vecnormalize",
+    "start_run_folder",
     "stats_path",
 ]
 
@@ -99,8 +100,17 @@ def _read_json(path: Path, what: str) -> Any:
 # --------------------------------------------------------------------------- run folder
 
 
-def prepare_run_folder(out: str | Path, *, option: str = "--out") -> tuple[Path, bool]:
+def _is_legacy_run(folder: Path) -> bool:
+    return (folder / "run.json").is_file() and (folder / "checkpoints").is_dir()
+
+
+def prepare_run_folder(
+    out: str | Path, *, option: str = "--out", trust_pickle: bool = False
+) -> tuple[Path, bool]:
     """Check (before training) that ``out`` may hold a run: absent, empty, or a wing-env run.
+
+    An older run folder (``run.json`` and ``checkpoints/`` but no manifest) is adopted only with
+    ``trust_pickle`` (its statistics are pickles); a warning says so.
 
     Returns
     -------
@@ -117,16 +127,26 @@ def prepare_run_folder(out: str | Path, *, option: str = "--out") -> tuple[Path,
 
     target = prepare_output_folder(out, overwrite=True, option=option)
     if target.state == "foreign":
-        legacy = (target.path / "run.json").exists() and (target.path / "checkpoints").is_dir()
+        legacy = _is_legacy_run(target.path)
+        if legacy and trust_pickle:
+            log.warning("--trust-pickle: adopting the older run folder %s (no manifest)", out)
+            return target.path, True
         raise OutputError(
             f"{option} = {target.shown}: exists and is not a wing-env run folder (no {MARKER})"
-            + ("; an older run? train into a new folder" if legacy else "; choose another folder")
+            + (
+                "; an older run? resume it with --trust-pickle, or train into a new folder"
+                if legacy
+                else "; choose another folder"
+            )
         )
     return target.path, target.state == "ours"
 
 
-def start_run_folder(out: Path) -> None:
-    """Create the run folder (if needed) and its manifest (before anything else is written)."""
+def start_run_folder(out: Path, *, adopt: bool = False) -> None:
+    """Create the run folder (if needed) and its manifest (before anything else is written).
+
+    ``adopt``: an older run folder without a manifest gets one (see :func:`prepare_run_folder`).
+    """
     from wing_env.report.io import _mkdirs
 
     _mkdirs(out)
@@ -134,7 +154,7 @@ def start_run_folder(out: Path) -> None:
     if owned is None:
         with os.scandir(out) as it:
             foreign = any(e.name != MARKER for e in it)
-        if foreign:
+        if foreign and not (adopt and _is_legacy_run(out)):
             raise OutputError(f"run folder {out}: not empty and not a wing-env run folder")
         write_marker(out, RUN_ENTRIES, "run")
 

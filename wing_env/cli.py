@@ -251,7 +251,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     if args.timesteps is not None and args.timesteps < 1:
         raise UserError(f"--timesteps = {args.timesteps}: must be >= 1")
     out = args.out or f"runs/{args.algo}-{args.scenario}"
-    prepare_run_folder(out, option="--out")
+    prepare_run_folder(out, option="--out", trust_pickle=args.trust_pickle)
     path = train(
         args.algo,
         args.scenario,

@@ -209,6 +209,36 @@ def test_legacy_pickled_statistics_load_with_the_opt_in(copy, caplog):
     np.testing.assert_array_equal(pol._mean, st["obs_rms"]["mean"])
 
 
+def _make_legacy(folder):
+    """Turn a run folder into what older versions wrote: pickled statistics, no manifest."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.sb3_artefacts import apply_vecnormalize_stats
+
+    (folder / MARKER).unlink()
+    for js in folder.rglob("vecnormalize*.json"):
+        vn = apply_vecnormalize_stats(
+            load_vecnormalize_stats(js), DummyVecEnv([lambda: make_env("gust")])
+        )
+        vn.save(str(js.with_suffix(".pkl")))
+        js.unlink()
+
+
+def test_older_run_resumes_only_with_the_opt_in(copy, run, capsys, caplog):
+    _make_legacy(copy)
+    argv = ["train", "--out", str(copy), "--agent-config", str(run[1]), "--timesteps", "128"]
+    argv += ["--no-progress"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--trust-pickle" in err
+    assert not (copy / MARKER).exists()
+    with caplog.at_level("WARNING"):
+        assert main([*argv, "--trust-pickle"]) == 0
+    assert "adopting the older run folder" in caplog.text and "unpickling" in caplog.text
+    assert (copy / MARKER).exists() and (copy / "vecnormalize.json").exists()
+    SB3Policy(copy, "ppo")  # now JSON statistics: no opt-in needed
+
+
 def test_crafted_checkpoint_is_refused_on_resume(copy, run, tmp_path, capsys):
     marker = tmp_path / "pwned"
     steps, ckpt = latest_checkpoint(copy)

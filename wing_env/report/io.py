@@ -136,7 +136,11 @@ def _probe_dir(folder: Path, option: str, shown: str) -> None:
         if p.parent == p:
             raise OutputError(f"{option} = {shown}: no existing parent folder")
         p = p.parent
-    if not stat.S_ISDIR(os.stat(p).st_mode):
+    try:
+        mode = os.stat(p).st_mode  # a symlink to a folder above the output is fine
+    except OSError:
+        mode = st.st_mode  # a dangling symlink
+    if not stat.S_ISDIR(mode):
         raise OutputError(f"{option} = {shown}: {p} is {_kind(st.st_mode)}, not a folder")
     try:
         fd, tmp = tempfile.mkstemp(dir=p, prefix=".wing-env-probe.")
@@ -424,17 +428,17 @@ def write_output_folder(
             new.append(entry.name)
         if target.state == "absent":
             write_marker(tmp, new, kind)
-            if _lstat(folder) is not None:
-                raise OutputError(
-                    f"{target.option} = {target.shown}: appeared while computing; nothing "
-                    f"changed, the new output is in {tmp}"
-                )
-            os.rename(tmp, folder)
-        else:
-            _commit_into(target, tmp, new, kind)
-    except OutputError:
-        raise
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    # commit: on a clash nothing in the target changes and the complete output stays in tmp
+    if target.state == "absent":
+        if _lstat(folder) is not None:
+            raise OutputError(
+                f"{target.option} = {target.shown}: appeared while computing; nothing changed, "
+                f"the new output is in {tmp}"
+            )
+        os.rename(tmp, folder)
+    else:
+        _commit_into(target, tmp, new, kind)
     return folder
