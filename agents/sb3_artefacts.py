@@ -86,7 +86,7 @@ def _read_json(path: Path, what: str) -> Any:
         raise ArtefactError(f"{what} {path}: {st.st_size} bytes, more than {_MAX_JSON}")
     try:
         raw = path.read_bytes()
-        if raw[:2] == b"\x80\x04" or raw[:1] == b"\x80":
+        if raw[:1] == b"\x80":  # pickle protocol >= 2
             raise ArtefactError(f"{what} {path}: is a pickle, not JSON; refusing to unpickle it")
         return json.loads(raw.decode("utf-8"), parse_constant=_no_constants)
     except ArtefactError:
