@@ -22,8 +22,8 @@
 
 from __future__ import annotations
 
-import re
 import os
+import re
 import stat
 from collections.abc import Iterable, Sequence
 from pathlib import Path
