@@ -24,8 +24,6 @@ from typing import Any
 
 import numpy as np
 
-from wing_env.resources import config_file
-
 from agents.sb3_artefacts import (
     apply_vecnormalize_stats,
     find_stats,

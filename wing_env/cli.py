@@ -25,7 +25,7 @@ from typing import Any
 
 from wing_env.config import ConfigError, WingConfig, load_config
 from wing_env.config_core import short_repr
-from wing_env.report.io import ArtefactError, OutputError, check_output_file
+from wing_env.report.io import check_output_file
 
 __all__ = ["main"]
 
