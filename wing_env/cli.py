@@ -124,11 +124,12 @@ def cmd_divergence_table(args: argparse.Namespace) -> int:
     if args.json:
         _print_json({"rows": rows})
     else:
-        print(f"{'ply':>6} {'AR':>5} {'model':>7} {'sweep':>6} {'M_D':>8}  status")
+        print(f"{'ply':>6} {'AR':>5} {'model':>7} {'sweep':>6} {'M_D':>8} {'lower':>8}  status")
         for r in rows:
             print(
                 f"{r['ply_angle_deg']:6.1f} {r['aspect_ratio']:5.2f} {r['model']:>7} "
-                f"{r['sweep_deg']:6.1f} {_fmt(r['divergence_mach']):>8}  {r['status']}"
+                f"{r['sweep_deg']:6.1f} {_fmt(r['divergence_mach']):>8} "
+                f"{_fmt(r['lower_root_mach']):>8}  {r['status']}"
             )
     return 0
 

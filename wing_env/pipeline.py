@@ -73,7 +73,9 @@ def build_section(cfg: WingConfig) -> SectionProperties:
         rho=m.rho,
         wall_thickness=wing.wall_thickness,
         n_plies=wing.n_plies,
-        ply_angle=wing.ply_angle_rad,
+        # theta and theta +- 180 deg are the same fibre line, hence the same lay-up: reduce to
+        # [-90, 90] deg so that both give bit-identical sections (sin(pi) = 1.2e-16, not 0).
+        ply_angle=math.remainder(wing.ply_angle_rad, math.pi),
         shear_correction=cfg.structure.shear_correction,
     )
     shape = biconvex_midline if wing.section == "biconvex" else box_midline

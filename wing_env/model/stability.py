@@ -6,31 +6,66 @@ The problem is not symmetric: only real positive roots q are divergence (complex
 For the supersonic theory K_a = K_a~ / sqrt(M^2 - 1), so divergence needs
 C(M) = M^2 / sqrt(M^2 - 1) >= 2 q~_D / (rho a^2); C has its minimum 2 at M = sqrt(2), hence two
 roots (reported both; the upper one is "the divergence Mach", as in the paper), or none when
-2 q~_D/(rho a^2) <= 2: then the wing is diverged throughout the supersonic range.
+2 q~_D/(rho a^2) <= 2: then the wing is diverged throughout the supersonic range. With the
+paper's effective sweep kinematics K~_a depends on M, and a wing can be diverged below a lower
+root and stable at every Mach above it (status ``diverged_below_lower_root``).
+
+A structurally uncoupled, unswept wing (bending-twist coupling zero to round-off, no static
+unbalance) is solved on its torsion modes only: the steady loads then depend on the twist alone,
+so the bending columns of K_a vanish and the bending modes contribute exact zero eigenvalues,
+which round-off would otherwise turn into spurious roots of 1e12-1e17 (docs/physics.md, §7).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
 from scipy import linalg, optimize
 
-from wing_env.aero.strip import StripIntegrals, steady_coefficients, sweep_tangent
-from wing_env.config import MACH_MIN_SUPERSONIC
+from wing_env.aero.strip import (
+    StripIntegrals,
+    steady_coefficients,
+    strip_integrals,
+    sweep_tangent,
+)
+from wing_env.config import MACH_MIN_SUPERSONIC, ConfigError
 from wing_env.structure.beam import BeamModel
 
 __all__ = [
+    "COUPLING_RTOL",
+    "DIVERGENCE_STATUSES",
     "DivergenceResult",
+    "bending_torsion_uncoupled",
     "divergence",
     "largest_divergence_eigenvalue",
 ]
 
-DivergenceStatus = Literal["diverges", "no_divergence", "diverged_throughout_supersonic"]
+DivergenceStatus = Literal[
+    "diverges", "no_divergence", "diverged_throughout_supersonic", "diverged_below_lower_root"
+]
+
+#: All values of :attr:`DivergenceResult.status`.
+DIVERGENCE_STATUSES: tuple[str, ...] = (
+    "diverges",
+    "no_divergence",
+    "diverged_throughout_supersonic",
+    "diverged_below_lower_root",
+)
 
 _REAL_TOL = 1e-9
+
+#: Relative size below which a bending-torsion coupling (a37 / sqrt(a33 a77), a56 / sqrt(a55
+#: a66), S / sqrt(b1 I_p)) is zero: sqrt(eps) = 1.5e-8. Exactly uncoupled lay-ups (theta = 0,
+#: 90, 180 deg) carry only the round-off of sin/cos at those angles, a few eps (<= 5e-16 here).
+#: A real coupling epsilon gives a divergence eigenvalue proportional to epsilon, while the
+#: round-off of the defective (nilpotent) uncoupled pencil is resolved only to ~sqrt(eps); and
+#: epsilon = sqrt(eps) already means a divergence Mach of order 1e8, far outside any Mach the
+#: strip theory is used for (flight.mach_normal <= 20). The smallest configurable genuine coupling
+#: (ply angle 1e-3 deg: 4e-6) stays well above it.
+COUPLING_RTOL = math.sqrt(float(np.finfo(float).eps))
 _MACH_SCAN_MAX = 101.0
 
 
@@ -40,13 +75,17 @@ class DivergenceResult:
 
     Attributes
     ----------
-    status : {"diverges", "no_divergence", "diverged_throughout_supersonic"}
+    status : {"diverges", "no_divergence", "diverged_throughout_supersonic", \
+"diverged_below_lower_root"}
         Outcome (incompressible: ``diverges`` or ``no_divergence``).
+        ``diverged_below_lower_root``: diverged for every 1 < M_n below ``lower_root_mach`` and
+        at no Mach above it (effective sweep kinematics); ``divergence_mach`` is then None.
     divergence_mach : float or None
         Upper root, the normal divergence Mach number (M_D)_n [-].
     lower_root_mach : float or None
-        Lower root (between 1 and sqrt(2) for the supersonic theory) [-]: below it the wing is
-        diverged again, because q / sqrt(M^2 - 1) grows without bound as M -> 1.
+        Lower root [-] (between 1 and sqrt(2) for the supersonic theory with a Mach-independent
+        K~_a; anywhere above 1 with effective sweep kinematics): below it the wing is diverged
+        again, because q / sqrt(M^2 - 1) grows without bound as M -> 1.
     divergence_dynamic_pressure_pa : float or None
         rho U_n^2 / 2 at the divergence Mach (or speed) [Pa].
     divergence_speed_m_s : float or None
@@ -99,11 +138,60 @@ def largest_divergence_eigenvalue(stiffness: np.ndarray, aero_stiffness: np.ndar
 def _upper_lower_roots(c_d: float) -> tuple[float, float]:
     """Roots of M^2 / sqrt(M^2 - 1) = c_d (> 2): M^4 - c_d^2 M^2 + c_d^2 = 0.
 
-    Written without c_d^4 (overflow) and without cancellation: M_up^2 = c_d (c_d + sqrt(c_d^2
-    - 4)) / 2 and M_low^2 = c_d^2 / M_up^2 (the product of the roots).
+    Written without c_d^2 or c_d^4 (overflow up to c_d ~ 1e308) and without cancellation:
+    M_up = sqrt(c_d) sqrt((c_d + sqrt(c_d - 2) sqrt(c_d + 2)) / 2) and M_low = c_d / M_up (the
+    product of the squared roots is c_d^2).
     """
-    up2 = 0.5 * c_d * (c_d + math.sqrt((c_d - 2.0) * (c_d + 2.0)))
-    return math.sqrt(up2), c_d / math.sqrt(up2)
+    m_up = math.sqrt(c_d) * math.sqrt(0.5 * (c_d + math.sqrt(c_d - 2.0) * math.sqrt(c_d + 2.0)))
+    return m_up, c_d / m_up
+
+
+def _coupling_ratios(section) -> dict[str, float]:
+    """Relative bending-torsion couplings of a section (see :data:`COUPLING_RTOL`)."""
+
+    def ratio(c: float, a: float, b: float) -> float:
+        denom = math.sqrt(a * b) if (a > 0 and b > 0 and math.isfinite(a * b)) else 0.0
+        if c == 0.0:
+            return 0.0
+        return abs(c) / denom if denom > 0 else math.inf
+
+    s = section
+    return {
+        "a37": ratio(s.a37, s.a33, s.a77),
+        # a56 couples shear to warping; it only acts with both a55 and a66 (WR+TS).
+        "a56": ratio(s.a56, s.a55, s.a66) if (math.isfinite(s.a55) and s.a66 > 0) else 0.0,
+        "static_unbalance": ratio(s.static_unbalance, s.mass_per_length, s.polar_inertia),
+    }
+
+
+def bending_torsion_uncoupled(beam: BeamModel) -> bool:
+    """True when every bending-torsion coupling of the beam's section is below COUPLING_RTOL."""
+    return all(r <= COUPLING_RTOL for r in _coupling_ratios(beam.section).values())
+
+
+def _split_modes(beam: BeamModel) -> tuple[np.ndarray, np.ndarray] | None:
+    """Pure bending / pure torsion modes of an uncoupled beam, and the torsion mask.
+
+    The twist dofs are the second block of N shape-function coefficients. A mode's twist share
+    (twist kinetic energy over the total) is 0 or 1 to round-off for an uncoupled beam; the
+    round-off residue of the other field (~1e-13) is set to zero, as the uncoupled equations
+    give it. None if a mode is a genuine mixture (equal bending and torsion frequencies).
+    """
+    n = beam.n_shape
+    tw = slice(n, 2 * n)
+    modes = beam.modes
+    total = np.einsum("ij,ik,kj->j", modes, beam.M, modes)
+    twist = np.einsum("ij,ik,kj->j", modes[tw], beam.M[tw, tw], modes[tw])
+    share = twist / total
+    if np.any((share > 1e-6) & (share < 1.0 - 1e-6)):
+        return None
+    torsion = share > 0.5
+    clean = modes.copy()
+    in_twist = np.zeros(modes.shape[0], dtype=bool)
+    in_twist[tw] = True
+    clean[np.ix_(~in_twist, torsion)] = 0.0
+    clean[np.ix_(in_twist, ~torsion)] = 0.0
+    return clean, torsion
 
 
 def divergence(
@@ -142,21 +230,45 @@ def divergence(
     """
     K = beam.modal_mass * np.diag(beam.omega**2)
     rho_a2 = air_density * speed_of_sound**2
+    # Uncoupled and unswept: the steady loads depend on the twist only, so K_a's bending columns
+    # vanish and the problem is block triangular; solve it on the pure torsion modes (exact).
+    keep = None
+    split = _split_modes(beam) if (sweep == 0.0 and bending_torsion_uncoupled(beam)) else None
+    if split is not None:
+        clean, keep = split
+        strip = strip_integrals(replace(beam, modes=clean))
+
+    def lam_max(aero_stiffness: np.ndarray) -> float:
+        if keep is None:
+            return largest_divergence_eigenvalue(K, aero_stiffness)
+        if not keep.any():
+            return 0.0
+        ix = np.ix_(keep, keep)
+        return largest_divergence_eigenvalue(K[ix], aero_stiffness[ix])
 
     def result(status, m_up=None, m_low=None, speed=None) -> DivergenceResult:
         if m_up is not None and speed is None:
             speed = m_up * speed_of_sound
-        q = None if speed is None else 0.5 * air_density * speed**2
+        q = None if speed is None else 0.5 * air_density * speed * speed
+        for name, value in (("Mach number", m_up), ("speed", speed), ("dynamic pressure", q)):
+            if value is not None and not math.isfinite(value):
+                raise ConfigError(
+                    f"flight.air_density = {air_density!r}: the divergence {name} overflows "
+                    "the floating-point range (the density is too small for a finite root)"
+                )
         return DivergenceResult(status, m_up, m_low, q, speed, theory)
+
+    def ratio(numerator: float, lam: float) -> float:
+        """numerator / (rho a^2 lam) without a ZeroDivisionError on underflow."""
+        denom = rho_a2 * lam
+        return numerator / denom if denom > 0 else math.inf
 
     if theory == "incompressible":
         t = math.tan(sweep)  # no Mach in the incompressible theory
-        lam = largest_divergence_eigenvalue(
-            K, strip.steady_stiffness(steady_coefficients("incompressible", math.nan), t)
-        )
+        lam = lam_max(strip.steady_stiffness(steady_coefficients("incompressible", math.nan), t))
         if lam <= 0:
             return result("no_divergence")
-        speed = math.sqrt(2.0 / (lam * air_density))
+        speed = math.sqrt(ratio(2.0 * speed_of_sound**2, lam))
         return result("diverges", speed / speed_of_sound, None, speed)
 
     mach_dependent_t = sweep_kinematics == "effective" and sweep != 0.0
@@ -166,21 +278,23 @@ def divergence(
         scale = math.sqrt(mach**2 - 1.0) if theory == "supersonic" else mach
         coeffs = {k: v * scale for k, v in steady_coefficients(theory, mach).items()}
         t = sweep_tangent(sweep_kinematics, sweep, mach)
-        return largest_divergence_eigenvalue(K, strip.steady_stiffness(coeffs, t))
+        return lam_max(strip.steady_stiffness(coeffs, t))
 
     if theory == "piston":
         if not mach_dependent_t:
             lam = lam_tilde(2.0)
             if lam <= 0:
                 return result("no_divergence")
-            return result("diverges", 2.0 / (rho_a2 * lam))
+            return result("diverges", ratio(2.0, lam))
         return _scan(lambda m: 0.5 * rho_a2 * m * lam_tilde(m) - 1.0, 1.0 + 1e-6, result)
 
     if not mach_dependent_t:
         lam = lam_tilde(2.0)
         if lam <= 0:
             return result("no_divergence")
-        c_d = 2.0 / (rho_a2 * lam)
+        c_d = ratio(2.0, lam)
+        if not math.isfinite(c_d):
+            result("diverges", c_d)  # raises the one-line ConfigError
         if c_d <= 2.0:
             return result("diverged_throughout_supersonic")
         m_up, m_low = _upper_lower_roots(c_d)
@@ -207,7 +321,9 @@ def _scan(h, mach_lo: float, result) -> DivergenceResult:
         start = k
     later = np.flatnonzero(diverged[start:])
     if later.size == 0:
-        return result("no_divergence", None, lower)
+        if lower is not None:
+            return result("diverged_below_lower_root", None, lower)
+        return result("no_divergence")
     k = start + int(later[0])
     upper = optimize.brentq(h, grid[k - 1], grid[k], xtol=1e-12)
     if upper < MACH_MIN_SUPERSONIC and lower is None:

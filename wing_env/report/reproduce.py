@@ -92,7 +92,8 @@ def _table3(doc: Document, base: WingConfig, plies: list[float]) -> None:
         "The published values are held out of our copy of the paper, so only our values are "
         "shown, for both sweep kinematics (docs/physics.md §6.3): `geometric` (tan Λ_g, the "
         "default) and `effective` (the paper's tan Λ_e = tan Λ_g / √(M_Flight² − 1)). "
-        "'none' = no divergence at any supersonic Mach; 'all' = diverged throughout."
+        "'none' = no divergence at any supersonic Mach; 'all' = diverged throughout; "
+        "'< M' = diverged for every supersonic Mach below the lower root M and at none above."
     )
     sweeps = [-15.0, -30.0, -45.0]
     tables = {}
@@ -108,6 +109,8 @@ def _table3(doc: Document, base: WingConfig, plies: list[float]) -> None:
             return "none"
         if r["status"] == "diverged_throughout_supersonic":
             return "all"
+        if r["status"] == "diverged_below_lower_root":
+            return f"< {r['lower_root_mach']:.3f}"
         return f"{r['divergence_mach']:.3f}"
 
     rows = []
