@@ -209,7 +209,13 @@ def cmd_response(args: argparse.Namespace) -> int:
                 "steady state: "
                 + ", ".join(f"{k} = {v:.6g}" for k, v in res["steady_state"].items())
             )
-        print("peak: " + ", ".join(f"{k} = {v:.6g}" for k, v in res["peak"].items()))
+        print(
+            "peak: "
+            + ", ".join(f"{k} = {v:.6g}" for k, v in res["peak"].items() if type(v) is float)
+        )
+        print(f"window: tau = {res['window']['duration_tau']:.6g}, settled: {res['settled']}")
+        if res["peak_at_window_end"]:
+            print("warning: a peak sits at the window's end; a longer --duration-tau may raise it")
     return 0
 
 
@@ -384,7 +390,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="gust: gust.velocity [m/s]; boom: boom.pressure_hat, tau_p, r",
     )
     p.add_argument(
-        "--duration-tau", type=float, default=200.0, help="response length in tau = U_n t / b [-]"
+        "--duration-tau",
+        type=float,
+        default=None,
+        help="response length in tau = U_n t / b [-]; default: until settled (the last event "
+        "plus 7 slowest time constants of the plant)",
     )
     p.add_argument("--dt-tau", type=float, default=0.05, help="sampling step in tau [-]")
     p.add_argument("--csv", metavar="FILE", help="write tau and the tip histories as CSV")

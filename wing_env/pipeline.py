@@ -40,6 +40,7 @@ __all__ = [
     "build_strip",
     "event_response",
     "flutter",
+    "response_window",
     "static_divergence",
 ]
 
@@ -218,10 +219,78 @@ def flutter(
     return res, a
 
 
+#: Default response window: this many slowest time constants after the last event; the
+#: transient has then decayed to e^-7 < 1e-3 of its amplitude, so no later peak can exceed the
+#: reported one by more than 0.1 % of the transient (docs/physics.md, section 8).
+SETTLE_TIME_CONSTANTS = 7.0
+
+#: Largest response the default window may ask for (and an explicit one is refused above):
+#: memory of the state, drive and output histories [bytes].
+RESPONSE_MEMORY_LIMIT = 512 * 2**20
+
+#: Relative distance from the steady state (persistent gust) or from zero (finite gust, boom)
+#: below which the response at the window's end counts as settled.
+SETTLED_RTOL = 1e-3
+
+
+def _response_bytes(n_samples: int, n_states: int) -> int:
+    """Memory of one response: states and drive (n each) and 8 outputs per sample [bytes]."""
+    return 8 * n_samples * (2 * n_states + 8)
+
+
+def response_window(
+    eigenvalues: np.ndarray, last_event_tau: float, dt_tau: float, n_states: int
+) -> dict[str, object]:
+    """Default response length: the last event plus SETTLE_TIME_CONSTANTS slowest time constants.
+
+    Parameters
+    ----------
+    eigenvalues : ndarray
+        Eigenvalues of the continuous plant's A [1/tau].
+    last_event_tau : float
+        Time of the last change of the load (gust end, N-wave end; 0 for a persistent gust).
+    dt_tau : float
+        Sampling step in tau.
+    n_states : int
+        Plant states (for the size estimate).
+
+    Returns
+    -------
+    dict
+        ``duration_tau``, ``slowest_time_constant_tau`` (1 / min |Re lambda| for a stable plant,
+        1 / max Re lambda, the e-folding time of the growth, for an unstable one; None for a
+        marginal plant), ``settle_time_constants``, ``capped`` (the memory limit shortened it).
+    """
+    re = np.asarray(eigenvalues).real
+    growth = float(re.max())
+    if growth > 0:
+        rate = growth  # unstable: long enough to grow by e^7 ~ 1e3 after the last event
+    else:
+        decays = -re[re < 0]
+        rate = float(decays.min()) if decays.size else 0.0
+    max_samples = RESPONSE_MEMORY_LIMIT // (8 * (2 * n_states + 8))
+    cap = (max_samples - 1) * dt_tau
+    if rate > 0:
+        t_c = 1.0 / rate
+        duration = last_event_tau + SETTLE_TIME_CONSTANTS * t_c
+    else:
+        t_c, duration = None, math.inf
+    capped = not duration <= cap
+    duration = min(duration, cap)
+    duration = max(duration, last_event_tau + 10 * dt_tau)
+    return {
+        "duration_tau": float(duration),
+        "slowest_time_constant_tau": t_c,
+        "settle_time_constants": SETTLE_TIME_CONSTANTS,
+        "capped": bool(capped),
+        "default": True,
+    }
+
+
 def event_response(
     cfg: WingConfig,
     event: str,
-    duration_tau: float = 200.0,
+    duration_tau: float | None = None,
     dt_tau: float = 0.05,
 ) -> dict[str, object]:
     """Tip response to the configured sharp-edged gust or sonic boom (paper's quantities).
@@ -232,25 +301,38 @@ def event_response(
         Configuration (``gust.*`` or ``boom.*`` define the event).
     event : {"gust", "boom"}
         Which load.
-    duration_tau : float
-        Length of the response in tau.
+    duration_tau : float, optional
+        Length of the response in tau. Default (None): :func:`response_window`, the last
+        event plus SETTLE_TIME_CONSTANTS slowest time constants of the plant (capped by
+        RESPONSE_MEMORY_LIMIT), so that the reported peak is the true peak.
     dt_tau : float
         Sampling step in tau (the N-wave breaks tau_p, r tau_p are put on the grid).
 
     Returns
     -------
     dict
-        ``status`` (``stable`` | ``diverging``), ``steady_state`` (gust), ``peak``, ``tau`` and
-        the histories ``w_hat_tip``, ``phi_tip``, ``theta_x_tip`` (w_hat = w0/2b, radians).
+        ``status`` (``stable`` | ``diverging``), ``steady_state`` (persistent gust), ``peak``
+        (per output the signed peak, its tau and ``<output>_at_window_end``), ``window`` (see
+        :func:`response_window`, ``default`` False for an explicit duration), ``settled``
+        (the response is within SETTLED_RTOL of its final value at the window's end),
+        ``peak_at_window_end`` (some peak is the window's last sample and the response has not
+        settled: a longer window could give a larger peak), ``tau`` and the histories
+        ``w_tip_hat``, ``phi_tip``, ``theta_x_tip`` (w_hat = w0/2b, radians).
+
+    Raises
+    ------
+    ConfigError
+        Bad event, step or duration, or a response too large for RESPONSE_MEMORY_LIMIT.
     """
+    from wing_env.config import ConfigError
     from wing_env.model.response import gust_history, simulate, steady_gust_state
 
     if event not in ("gust", "boom"):
-        raise ValueError(f"event = {event!r}: allowed gust, boom")
-    if not (duration_tau > 0 and math.isfinite(duration_tau)):
-        raise ValueError(f"duration_tau = {duration_tau}: must be > 0")
+        raise ConfigError(f"event = {event!r}: allowed gust, boom")
+    if duration_tau is not None and not (duration_tau > 0 and math.isfinite(duration_tau)):
+        raise ConfigError(f"duration_tau = {duration_tau}: must be > 0 and finite")
     if not (0 < dt_tau <= 10):
-        raise ValueError(f"dt_tau = {dt_tau}: allowed range (0, 10]")
+        raise ConfigError(f"dt_tau = {dt_tau}: allowed range (0, 10]")
     cont = build_continuous(cfg)
     sc = cont.scaling
     tau_p, r = cfg.boom.tau_p, cfg.boom.r
@@ -260,12 +342,36 @@ def event_response(
         steps = max(1, round(tau_p / dt_tau))
         dt_tau = tau_p / steps
         r = round(r * steps) / steps
-    plant = discretize(cont, sc.time(dt_tau))
+        last_event = r * tau_p
+    else:
+        last_event = 0.0 if cfg.gust.duration is None else sc.tau(cfg.gust.duration)
+    eigs = np.linalg.eigvals(cont.A)
+    n = cont.A.shape[0]
+    if duration_tau is None:
+        window = response_window(eigs, last_event, dt_tau, n)
+        duration_tau = window["duration_tau"]
+    else:
+        window = {
+            "duration_tau": float(duration_tau),
+            "slowest_time_constant_tau": None,
+            "settle_time_constants": None,
+            "capped": False,
+            "default": False,
+        }
     n_steps = int(math.ceil(duration_tau / dt_tau))
+    need = _response_bytes(n_steps + 1, n)
+    if need > RESPONSE_MEMORY_LIMIT:
+        raise ConfigError(
+            f"duration_tau = {duration_tau:g}: {n_steps + 1} samples of dt_tau = {dt_tau:g} "
+            f"need {need / 2**20:.0f} MiB (allowed: <= {RESPONSE_MEMORY_LIMIT // 2**20} MiB, "
+            f"i.e. duration_tau <= {(RESPONSE_MEMORY_LIMIT // (8 * (2 * n + 8)) - 1) * dt_tau:g})"
+        )
+    plant = discretize(cont, sc.time(dt_tau))
     tau = np.arange(n_steps + 1) * dt_tau
-    eig_max = float(np.max(np.linalg.eigvals(cont.A).real))
+    eig_max = float(np.max(eigs.real))
     status = "diverging" if eig_max > 0 else "stable"
     steady = None
+    final = {"w_tip_hat": 0.0, "phi_tip": 0.0, "theta_x_tip": 0.0}
     if event == "gust":
         g = cfg.gust
         dur = None if g.duration is None else sc.tau(g.duration)
@@ -273,6 +379,7 @@ def event_response(
         if status == "stable" and g.duration is None:
             y = plant.C @ steady_gust_state(plant, g.velocity)
             steady = {"w_tip_hat": float(y[0]), "phi_tip": float(y[1]), "theta_x_tip": float(y[2])}
+            final = steady
     else:
         bm = cfg.boom
         amp = sc.blast_force_per_span(bm.pressure_hat)
@@ -284,13 +391,21 @@ def event_response(
         left = np.where((k > 0) & (k <= k_end), shape, 0.0)
         resp = simulate(plant, n_steps, blast=(right, left))
     names = {"w_hat_tip": "w_tip_hat", "phi_tip": "phi_tip", "theta_x_tip": "theta_x_tip"}
-    peak = {}
+    peak: dict[str, object] = {}
     hist = {}
+    settled = status == "stable" and not resp.stopped_early
+    at_end = False
     for out, key in names.items():
         series = resp[out]
         k = int(np.argmax(np.abs(series)))
+        scale = float(np.max(np.abs(series)))
+        ok = abs(float(series[-1]) - final[key]) <= SETTLED_RTOL * max(scale, 1e-300)
+        settled = settled and ok
+        end = k == series.size - 1 and not (status == "stable" and ok)
+        at_end = at_end or end
         peak[key] = float(series[k])
         peak[f"{key}_tau"] = float(resp.tau[k])
+        peak[f"{key}_at_window_end"] = bool(end)
         hist[key] = series
     return {
         "event": event,
@@ -299,6 +414,9 @@ def event_response(
         "mach_normal": cfg.flight.mach_normal,
         "steady_state": steady,
         "peak": peak,
+        "peak_at_window_end": bool(at_end),
+        "settled": bool(settled),
+        "window": window,
         "stopped_early": resp.stopped_early,
         "tau": resp.tau,
         **hist,
