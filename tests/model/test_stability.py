@@ -94,9 +94,7 @@ def test_diverged_below_a_lower_root_is_reported():
 
 
 def test_divergence_table_shows_the_lower_root():
-    cfg = WingConfig().with_updates(
-        {"wing.sweep_deg": -30.0, "aero.sweep_kinematics": "effective"}
-    )
+    cfg = WingConfig().with_updates({"wing.sweep_deg": -30.0, "aero.sweep_kinematics": "effective"})
     rows = divergence_table(cfg, [175.2], [7.29], ["WR+TS"], [-30.0])
     (row,) = rows
     assert row["status"] == "diverged_below_lower_root"

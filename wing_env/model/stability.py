@@ -259,7 +259,7 @@ def divergence(
         return DivergenceResult(status, m_up, m_low, q, speed, theory)
 
     def ratio(numerator: float, lam: float) -> float:
-        """numerator / (rho a^2 lam) without a ZeroDivisionError on underflow."""
+        """Return numerator / (rho a^2 lam), inf (not ZeroDivisionError) on underflow."""
         denom = rho_a2 * lam
         return numerator / denom if denom > 0 else math.inf
 
