@@ -787,7 +787,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         if isinstance(config, WingConfig):
             cfg = config
         elif config is None:
-            cfg = WingConfig()
+            cfg = sc.wing_config()  # the scenario's wing (default: the paper's wing)
         elif isinstance(config, (str, Path)):
             cfg = load_config(config)
         else:

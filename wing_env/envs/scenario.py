@@ -3,7 +3,10 @@
 A scenario fixes everything about an episode that is not the wing itself: the control interval
 and episode length, the flight Mach number (fixed or drawn per episode from a grid), the
 actuator, the random event schedule, the reward weights, the failure limit and the observation
-options. The wing is a :class:`wing_env.config.WingConfig` given separately.
+options. The wing is a :class:`wing_env.config.WingConfig` given separately; a scenario may name
+its own (``wing``: a shipped wing name from ``configs/wings`` or a YAML path, plus
+``wing_overrides``), which the env uses when no ``config`` is passed
+(:meth:`ScenarioConfig.wing_config`).
 
 Units are SI (degrees only in keys ending ``_deg``), except the paper's nondimensional blast
 parameters ``pressure_hat`` (P_m hat) and ``tau_p`` (positive-phase length in tau = U_n t / b),
@@ -24,10 +27,17 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from wing_env.config import ConfigError, format_validation_error, read_yaml_mapping
+from wing_env.config import (
+    ConfigError,
+    WingConfig,
+    format_validation_error,
+    load_config,
+    read_yaml_mapping,
+)
 
 __all__ = [
     "SCENARIO_DIR",
+    "WING_DIR",
     "ActuatorConfig",
     "BoomEvents",
     "EventsConfig",
@@ -45,6 +55,9 @@ __all__ = [
 
 #: Directory of the shipped scenario files (``configs/scenarios`` of the repository).
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "configs" / "scenarios"
+
+#: Directory of the shipped wing files (``configs/wings``), for the scenario key ``wing``.
+WING_DIR = Path(__file__).resolve().parents[2] / "configs" / "wings"
 
 #: Largest number of events of one kind per episode (the active-event bookkeeping uses one bit
 #: of a 64-bit integer per event).
@@ -258,6 +271,37 @@ class ScenarioConfig(_Block):
     reward: RewardConfig = RewardConfig()
     failure: FailureConfig = FailureConfig()
     observation: ObservationConfig = ObservationConfig()
+    wing: str | None = Field(
+        None,
+        description="the scenario's wing: a shipped name (configs/wings/<name>.yaml) or a YAML "
+        "path; null = the paper's wing. Used when the env gets no config",
+    )
+    wing_overrides: tuple[str, ...] = Field(
+        (), description="dotted.key=value overrides applied to the scenario's wing"
+    )
+
+    def wing_config(self) -> WingConfig:
+        """The scenario's wing: ``wing`` (or the paper's wing) with ``wing_overrides`` applied.
+
+        Raises
+        ------
+        ConfigError
+            Unknown shipped name (the message lists them), unreadable or invalid wing file, or
+            an invalid override.
+        """
+        path: Path | None = None
+        if self.wing is not None:
+            if self.wing.endswith((".yaml", ".yml")):
+                path = Path(self.wing)
+            else:
+                path = WING_DIR / f"{self.wing}.yaml"
+                if not path.is_file():
+                    names = sorted(p.stem for p in WING_DIR.glob("*.yaml"))
+                    raise ConfigError(
+                        f"scenario error: wing = {self.wing!r}: unknown; allowed: "
+                        f"{', '.join(names)} (or a path to a .yaml file)"
+                    )
+        return load_config(path, list(self.wing_overrides))
 
     @model_validator(mode="after")
     def _consistent(self) -> ScenarioConfig:

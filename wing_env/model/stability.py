@@ -355,6 +355,11 @@ class FlutterResult:
         Tracked eigenvalues of the structural branches [1/tau] (for the V-g plot).
     kind : {"mach", "speed"}
         What the sweep runs over.
+    unstable_intervals : tuple of (float, float or None)
+        Every interval of the sweep where a complex pair has a non-negative real part (flutter),
+        ends refined with brentq; it starts at the first grid value when the sweep starts
+        unstable (e.g. the low-supersonic flutter branch, the analogue of the lower divergence
+        root) and ends with None when still unstable at the last grid value.
     """
 
     flutter_value: float | None
@@ -364,6 +369,7 @@ class FlutterResult:
     grid: np.ndarray
     eigenvalues: np.ndarray
     kind: str
+    unstable_intervals: tuple[tuple[float, float | None], ...] = ()
 
 
 def _split_growth(eigs: np.ndarray) -> tuple[float, float, complex | None]:
@@ -451,6 +457,23 @@ def flutter_sweep(
     def g_r(v: float) -> float:
         return _split_growth(np.linalg.eigvals(system_matrix(v)))[1]
 
+    def refine(k: int) -> float:
+        try:
+            return float(optimize.brentq(g_c, values[k - 1], values[k], xtol=1e-10))
+        except ValueError:
+            return float(values[k])
+
+    intervals: list[tuple[float, float | None]] = []
+    start: float | None = float(values[0]) if growth_c[0] >= 0 else None
+    for k in range(1, values.size):
+        if growth_c[k - 1] < 0 <= growth_c[k]:
+            start = refine(k)
+        elif growth_c[k - 1] >= 0 > growth_c[k] and start is not None:
+            intervals.append((start, refine(k)))
+            start = None
+    if start is not None:
+        intervals.append((start, None))
+
     v_f = first_crossing(growth_c, g_c)
     v_d = first_crossing(growth_r, g_r)
     f_hz = None
@@ -461,4 +484,4 @@ def flutter_sweep(
     critical = None
     if v_f is not None or v_d is not None:
         critical = "flutter" if (v_d is None or (v_f is not None and v_f <= v_d)) else "divergence"
-    return FlutterResult(v_f, f_hz, v_d, critical, values, eig_table, kind)
+    return FlutterResult(v_f, f_hz, v_d, critical, values, eig_table, kind, tuple(intervals))
