@@ -8,7 +8,7 @@ open and LQR closed loop (the LQR gain of ``agents.lqr`` on the env's own plant 
 
 Usage::
 
-    .venv/bin/python scripts/scenario_checks.py [--episodes 10] [--out docs/img/scenario_checks.json]
+    .venv/bin/python scripts/scenario_checks.py [--episodes 10] [--out FILE.json]
 """
 
 from __future__ import annotations
@@ -31,9 +31,9 @@ def limit_shares(scenario: str, controller: str, seeds: range) -> dict[str, floa
     """Share of steps where the rate limit / the deflection limit binds for a controller."""
     env = GustAlleviationEnv(scenario)
     ac = env.scenario.actuator
-    max_change = (
-        None if ac.rate_limit_deg_s is None else ac.rate_limit_deg_s * env.dt / ac.max_deflection_deg
-    )
+    max_change = None
+    if ac.rate_limit_deg_s is not None:
+        max_change = ac.rate_limit_deg_s * env.dt / ac.max_deflection_deg
     ctrl = make_controller(controller, env)
     rate = sat = steps = 0
     for seed in seeds:
@@ -61,10 +61,11 @@ def flutter_eigs(scenario: str = "flutter") -> dict[str, float]:
     p = env.plant
     Q, R, N = env.cost_matrices()
     K, _ = lqr_gain(p.Phi, p.Gamma_u, Q, R, N)
+    closed = p.Phi - p.Gamma_u @ K
     return {
         "mach_normal": float(p.mach),
         "open_loop_max_abs_eig": float(np.abs(np.linalg.eigvals(p.Phi)).max()),
-        "lqr_closed_loop_max_abs_eig": float(np.abs(np.linalg.eigvals(p.Phi - p.Gamma_u @ K)).max()),
+        "lqr_closed_loop_max_abs_eig": float(np.abs(np.linalg.eigvals(closed)).max()),
         "dt_s": float(env.dt),
     }
 
