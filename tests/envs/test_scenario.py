@@ -65,7 +65,7 @@ def test_errors_name_key_value_and_range(override, message):
 
 
 def test_unknown_scenario_and_files():
-    with pytest.raises(ConfigError, match="allowed: boom, gust, mach-random, mixed"):
+    with pytest.raises(ConfigError, match="allowed: boom, flutter, gust, mach-random, mixed"):
         load_scenario("storm")
     with pytest.raises(ConfigError, match="cannot read"):
         load_scenario("/nonexistent/storm.yaml")
