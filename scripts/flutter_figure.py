@@ -83,6 +83,11 @@ def main() -> None:
     for j in range(eig.shape[1]):
         sca = ax1.scatter(eig[:, j].real, eig[:, j].imag, c=grid, s=3, cmap="viridis")
     fig.colorbar(sca, ax=ax1, label="normal Mach number")
+    # zoom on the oscillatory branches near the imaginary axis (the real lag roots lie far left)
+    osc = eig[np.abs(eig.imag) > 0.02]
+    if osc.size:
+        span = max(float(np.abs(osc.real).max()), 1e-3)
+        ax1.set_xlim(-1.2 * span, 1.2 * max(float(osc.real.max()), 0.2 * span))
     ax1.axvline(0.0, color="k", lw=0.8)
     ax1.set_xlabel(r"Re $\lambda$ [1/$\tau$]")
     ax1.set_ylabel(r"Im $\lambda$ [1/$\tau$]")

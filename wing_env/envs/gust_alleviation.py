@@ -732,7 +732,9 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
     | `scenario`    | str, Path or ScenarioConfig  | `"gust"`    | a shipped name (gust, boom,   |
     |               |                              |             | turbulence, mixed, saturated, |
     |               |                              |             | mach-random) or a YAML file   |
-    | `config`      | WingConfig, str/Path or None | paper wing  | the wing (`configs/wings`)    |
+    | `config`      | WingConfig, str/Path or None | scenario    | the wing (`configs/wings`);   |
+    |               |                              |             | None: the scenario's `wing`   |
+    |               |                              |             | (default the paper wing)      |
     | `obs_mode`    | str                          | `"sensors"` | `"sensors"` or `"full"`       |
     | `render_mode` | str or None                  | None        | `"rgb_array"`                 |
     | `overrides`   | sequence of str              | ()          | scenario `dotted.key=value`   |
