@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from wing_env.config import ConfigError, WingConfig
+from wing_env.model.stability import DIVERGENCE_STATUSES
 from wing_env.pipeline import build_continuous, static_divergence
 
 MODELS = ["WR+TS", "WR+NTS", "FW+TS", "FW+NTS"]
@@ -36,7 +37,7 @@ def _check_valid(updates):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         div = static_divergence(cfg)
-        assert div.status in ("diverges", "no_divergence", "diverged_throughout_supersonic")
+        assert div.status in DIVERGENCE_STATUSES
         if div.divergence_mach is not None:
             assert math.isfinite(div.divergence_mach) and div.divergence_mach > 1.0
         plant = build_continuous(cfg)

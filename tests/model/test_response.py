@@ -55,3 +55,18 @@ def test_bad_or_oversized_window_is_a_one_line_error(duration):
     with pytest.raises(ConfigError, match="duration_tau") as exc:
         event_response(WingConfig(), "gust", duration)
     assert "\n" not in str(exc.value)
+
+
+def test_response_command_json_reports_the_window(capsys):
+    import json
+
+    from wing_env.cli import main
+
+    assert main(["response", "--event", "gust", "--dt-tau", "0.2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["window"]["default"] and out["settled"]
+    assert out["peak_at_window_end"] is False
+    assert out["peak"]["w_tip_hat"] == pytest.approx(1.274, abs=2e-3)
+    assert main(["response", "--event", "gust", "--duration-tau", "200", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["peak_at_window_end"] is True and out["window"]["default"] is False
