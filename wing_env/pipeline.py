@@ -226,11 +226,18 @@ SETTLE_TIME_CONSTANTS = 7.0
 
 #: Largest response the default window may ask for (and an explicit one is refused above):
 #: memory of the state, drive and output histories [bytes].
-RESPONSE_MEMORY_LIMIT = 512 * 2**20
+RESPONSE_MEMORY_LIMIT = 256 * 2**20
 
 #: Relative distance from the steady state (persistent gust) or from zero (finite gust, boom)
 #: below which the response at the window's end counts as settled.
 SETTLED_RTOL = 1e-3
+
+
+def _growth_tolerance(eigenvalues: np.ndarray) -> float:
+    """Real parts below this are round-off zeros: 64 eps max|lambda| (a backward-stable
+    eigensolver's error for the ~61-state plant, n eps ||A||, rounded up to a power of 2)."""
+    scale = float(np.max(np.abs(eigenvalues))) if np.size(eigenvalues) else 0.0
+    return 64.0 * float(np.finfo(float).eps) * scale
 
 
 def _response_bytes(n_samples: int, n_states: int) -> int:
@@ -262,14 +269,16 @@ def response_window(
         marginal plant), ``settle_time_constants``, ``capped`` (the memory limit shortened it).
     """
     re = np.asarray(eigenvalues).real
+    tol = _growth_tolerance(eigenvalues)
     growth = float(re.max())
-    if growth > 0:
+    if growth > tol:
         rate = growth  # unstable: long enough to grow by e^7 ~ 1e3 after the last event
+    elif growth >= -tol:
+        rate = 0.0  # marginal (e.g. no aerodynamic damping): no time constant, capped
     else:
-        decays = -re[re < 0]
-        rate = float(decays.min()) if decays.size else 0.0
+        rate = float(-growth)
     max_samples = RESPONSE_MEMORY_LIMIT // (8 * (2 * n_states + 8))
-    cap = (max_samples - 1) * dt_tau
+    cap = (max_samples - 2) * dt_tau  # ceil(duration / dt) + 1 samples fit
     if rate > 0:
         t_c = 1.0 / rate
         duration = last_event_tau + SETTLE_TIME_CONSTANTS * t_c
@@ -369,7 +378,7 @@ def event_response(
     plant = discretize(cont, sc.time(dt_tau))
     tau = np.arange(n_steps + 1) * dt_tau
     eig_max = float(np.max(eigs.real))
-    status = "diverging" if eig_max > 0 else "stable"
+    status = "diverging" if eig_max > _growth_tolerance(eigs) else "stable"
     steady = None
     final = {"w_tip_hat": 0.0, "phi_tip": 0.0, "theta_x_tip": 0.0}
     if event == "gust":

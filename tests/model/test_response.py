@@ -70,3 +70,11 @@ def test_response_command_json_reports_the_window(capsys):
     assert main(["response", "--event", "gust", "--duration-tau", "200", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["peak_at_window_end"] is True and out["window"]["default"] is False
+
+
+@pytest.mark.slow
+def test_undamped_plant_is_marginal_not_diverging():
+    """rho -> 0 removes the aerodynamics: an undamped structure (Re lambda = round-off)."""
+    res = event_response(WingConfig().with_updates({"flight.air_density": 1e-300}), "gust")
+    assert res["status"] == "stable"
+    assert res["window"]["capped"] and res["window"]["slowest_time_constant_tau"] is None
