@@ -234,8 +234,11 @@ SETTLED_RTOL = 1e-3
 
 
 def _growth_tolerance(eigenvalues: np.ndarray) -> float:
-    """Real parts below this are round-off zeros: 64 eps max|lambda| (a backward-stable
-    eigensolver's error for the ~61-state plant, n eps ||A||, rounded up to a power of 2)."""
+    """Size below which a real part is a round-off zero: 64 eps max|lambda| [1/tau].
+
+    A backward-stable eigensolver's error is about n eps ||A|| (n ~ 61 states here, rounded up
+    to a power of 2).
+    """
     scale = float(np.max(np.abs(eigenvalues))) if np.size(eigenvalues) else 0.0
     return 64.0 * float(np.finfo(float).eps) * scale
 
