@@ -357,11 +357,12 @@ def cmd_divergence_table(args: argparse.Namespace) -> int:
     if args.json:
         _print_json({"rows": rows})
     else:
-        print(f"{'ply':>6} {'AR':>5} {'model':>7} {'sweep':>6} {'M_D':>8}  status")
+        print(f"{'ply':>6} {'AR':>5} {'model':>7} {'sweep':>6} {'M_D':>8} {'lower':>8}  status")
         for r in rows:
             print(
                 f"{r['ply_angle_deg']:6.1f} {r['aspect_ratio']:5.2f} {r['model']:>7} "
-                f"{r['sweep_deg']:6.1f} {_fmt(r['divergence_mach']):>8}  {r['status']}"
+                f"{r['sweep_deg']:6.1f} {_fmt(r['divergence_mach']):>8} "
+                f"{_fmt(r['lower_root_mach']):>8}  {r['status']}"
             )
     return 0
 
@@ -446,7 +447,13 @@ def cmd_response(args: argparse.Namespace) -> int:
                 "steady state: "
                 + ", ".join(f"{k} = {v:.6g}" for k, v in res["steady_state"].items())
             )
-        print("peak: " + ", ".join(f"{k} = {v:.6g}" for k, v in res["peak"].items()))
+        print(
+            "peak: "
+            + ", ".join(f"{k} = {v:.6g}" for k, v in res["peak"].items() if type(v) is float)
+        )
+        print(f"window: tau = {res['window']['duration_tau']:.6g}, settled: {res['settled']}")
+        if res["peak_at_window_end"]:
+            print("warning: a peak sits at the window's end; a longer --duration-tau may raise it")
     return 0
 
 
@@ -702,8 +709,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--duration-tau",
         type=_number("float", 0.0, 1e12, lo_open=True),
-        default=200.0,
-        help="response length in tau = U_n t / b [-]",
+        default=None,
+        help="response length in tau = U_n t / b [-]; default: until settled (the last event "
+        "plus 7 slowest time constants of the plant)",
     )
     p.add_argument(
         "--dt-tau",

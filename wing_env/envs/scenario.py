@@ -3,7 +3,10 @@
 A scenario fixes everything about an episode that is not the wing itself: the control interval
 and episode length, the flight Mach number (fixed or drawn per episode from a grid), the
 actuator, the random event schedule, the reward weights, the failure limit and the observation
-options. The wing is a :class:`wing_env.config.WingConfig` given separately.
+options. The wing is a :class:`wing_env.config.WingConfig` given separately; a scenario may name
+its own (``wing``: a shipped wing name from ``configs/wings`` or a YAML path, plus
+``wing_overrides``), which the env uses when no ``config`` is passed
+(:meth:`ScenarioConfig.wing_config`).
 
 Units are SI (degrees only in keys ending ``_deg``), except the paper's nondimensional blast
 parameters ``pressure_hat`` (P_m hat) and ``tau_p`` (positive-phase length in tau = U_n t / b),
@@ -21,10 +24,11 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
+from wing_env.config import WingConfig, load_config
 from wing_env.config_core import (
     Block,
     ConfigError,
@@ -37,6 +41,7 @@ from wing_env.resources import config_dir, config_file, config_names
 
 __all__ = [
     "SCENARIO_DIR",
+    "WING_DIR",
     "ActuatorConfig",
     "BoomEvents",
     "EventsConfig",
@@ -54,6 +59,10 @@ __all__ = [
 
 #: Folder of the shipped scenario files (package resource ``wing_env/configs/scenarios``).
 SCENARIO_DIR = config_dir("scenarios")
+
+#: Folder of the shipped wing files (package resource ``wing_env/configs/wings``), for the
+#: scenario key ``wing``.
+WING_DIR = config_dir("wings")
 
 #: Largest number of events of one kind per episode (the active-event bookkeeping uses one bit
 #: of a 64-bit integer per event).
@@ -269,6 +278,37 @@ class ScenarioConfig(Block):
     reward: RewardConfig = RewardConfig()
     failure: FailureConfig = FailureConfig()
     observation: ObservationConfig = ObservationConfig()
+    wing: str | None = Field(
+        None,
+        description="the scenario's wing: a shipped name (configs/wings/<name>.yaml) or a YAML "
+        "path; null = the paper's wing. Used when the env gets no config",
+    )
+    wing_overrides: tuple[str, ...] = Field(
+        (), description="dotted.key=value overrides applied to the scenario's wing"
+    )
+
+    def wing_config(self) -> WingConfig:
+        """The scenario's wing: ``wing`` (or the paper's wing) with ``wing_overrides`` applied.
+
+        Raises
+        ------
+        ConfigError
+            Unknown shipped name (the message lists them), unreadable or invalid wing file, or
+            an invalid override.
+        """
+        path: Any = None  # a file path or a shipped resource
+        if self.wing is not None:
+            if self.wing.endswith((".yaml", ".yml")):
+                path = Path(self.wing)
+            else:
+                names = config_names("wings")
+                if self.wing not in names:
+                    raise ConfigError(
+                        f"scenario error: wing = {short_repr(self.wing)}: unknown; allowed: "
+                        f"{', '.join(names)} (or a path to a .yaml file)"
+                    )
+                path = config_file("wings", self.wing)
+        return load_config(path, list(self.wing_overrides))
 
     @field_validator("name", "description")
     @classmethod
