@@ -37,7 +37,18 @@ __all__ = [
 ]
 
 ENV_ID = "wing_env/GustAlleviation-v0"
-CONTROLLERS = ("openloop", "lqr", "lqg", "clairvoyant", "ppo", "sac", "td3")
+CONTROLLERS = (
+    "openloop",
+    "lqr",
+    "lqg",
+    "lqr-fixed",
+    "mpc",
+    "mpc-lqg",
+    "clairvoyant",
+    "ppo",
+    "sac",
+    "td3",
+)
 EPISODE_METRICS = (
     "return",
     "peak_tip_deflection_m",
@@ -80,6 +91,14 @@ def make_controller(name: str, env: Any, model: str | None = None) -> Controller
 
         cls = {"lqr": lqr.LQR, "lqg": lqr.LQG, "clairvoyant": lqr.Clairvoyant}[name]
         return cls(env)
+    if name == "lqr-fixed":
+        from agents.lqr import LQRFixed
+
+        return LQRFixed(env)
+    if name in ("mpc", "mpc-lqg"):
+        from agents.mpc import MPC, MPCLQG
+
+        return (MPC if name == "mpc" else MPCLQG)(env)
     if name in ("ppo", "sac", "td3"):
         if model is None:
             raise ValueError(f"controller = {name}: needs --model (a trained run folder)")
