@@ -319,7 +319,7 @@ class ClairvoyantPlan:
 #: Tightening of the constraints inside the QP, so that float32 rounding of the actions and
 #: the solver's feasibility tolerance cannot push the applied trajectory past a limit.
 RATE_MARGIN = 1e-7
-LIMIT_MARGIN = 1e-6
+LIMIT_MARGIN = 1e-8
 
 
 def _float32_feasible(u: np.ndarray, max_change: float | None, a_prev: float) -> np.ndarray:

@@ -138,7 +138,7 @@ class _Solver:
             verbose=False,
             eps_abs=tol,
             eps_rel=tol,
-            polish=False,
+            polishing=False,
             warm_starting=True,
             adaptive_rho=False,
             max_iter=4000,
@@ -149,7 +149,10 @@ class _Solver:
         # the Python wrapper's solve() packs every info field into a new namespace per call,
         # which costs more than the solve itself at these sizes (about 150 us vs 30 us).
         self.core = self.prob._solver
-        self._ok = (osqp.constant("OSQP_SOLVED"), osqp.constant("OSQP_SOLVED_INACCURATE"))
+        self._ok = (
+            int(osqp.SolverStatus.OSQP_SOLVED),
+            int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE),
+        )
         self._xs = np.empty(H)
         self._ys = np.empty(self.m)
         self.fallbacks = 0

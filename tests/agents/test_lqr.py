@@ -1,12 +1,25 @@
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy import optimize
 
 from agents.base import OpenLoop
-from agents.evaluate import make_env, run_episode
-from agents.lqr import LQG, LQR, Clairvoyant, lqr_gain, optimal_actions
+from agents.evaluate import make_controller, make_env, run_episode
+from agents.lqr import (
+    LQG,
+    LQR,
+    Clairvoyant,
+    LQRFixed,
+    lqr_gain,
+    optimal_actions,
+    solve_clairvoyant,
+)
 from wing_env.envs.gust_alleviation import GustAlleviationEnv
+
+SCENARIOS = sorted(p.stem for p in (Path(__file__).parents[2] / "configs/scenarios").glob("*.yaml"))
+CAUSAL = ("openloop", "lqr", "lqg", "lqr-fixed", "mpc", "mpc-lqg")
 
 
 @pytest.mark.parametrize(
@@ -65,25 +78,13 @@ def test_clairvoyant_solves_a_small_box_qp_exactly():
         assert cost(a) >= J_opt - 1e-9
 
 
-def test_clairvoyant_dominates_and_lqr_beats_open_loop_on_gust():
+def test_lqr_and_lqg_beat_open_loop_on_gust():
     env = make_env("gust")
-    ctrls = [OpenLoop(), LQR(env), LQG(env), Clairvoyant(env)]
+    ctrls = [OpenLoop(), LQR(env), LQG(env)]
     returns = {c.name: [] for c in ctrls}
-    failed = []
-    seeds = range(8)
-    for seed in seeds:
+    for seed in range(8):
         for c in ctrls:
-            ep = run_episode(env, c, seed)
-            returns[c.name].append(ep["return"])
-            if c.name == "clairvoyant":
-                failed.append(ep["failure"])
-    assert sum(failed) < len(failed)
-    for seed in seeds:
-        if failed[seed]:  # failure unavoidable: the truncated return is not the QP's cost
-            continue
-        best = returns["clairvoyant"][seed]
-        for name in ("openloop", "lqr", "lqg"):
-            assert best >= returns[name][seed] - 1e-9
+            returns[c.name].append(run_episode(env, c, seed)["return"])
     assert np.mean(returns["lqr"]) > np.mean(returns["openloop"])
     assert np.mean(returns["lqg"]) > np.mean(returns["openloop"])
 
@@ -123,3 +124,183 @@ def test_lqr_mean_cost_matches_dare_prediction_in_turbulence():
     m = np.mean(per_episode)
     half = 2.2 * np.std(per_episode, ddof=1) / np.sqrt(len(per_episode))
     assert abs(m - predicted) <= max(half, 0.05 * predicted), (m, predicted, half)
+
+
+def _small_problem(T=14):
+    Phi = np.array([[0.97, 0.12, 0.0], [-0.12, 0.97, 0.05], [0.0, 0.0, 0.6]])  # lag state 3
+    Gu = np.array([[0.0], [0.0], [1.0]])
+    Gd = np.array([[0.05], [0.1], [0.0]])
+    Q, R, N = np.diag([1.0, 0.2, 0.0]), np.array([[1.0]]), np.zeros((3, 1))
+    d = np.zeros((T, 1))
+    d[3:7] = 3.0  # a gust pulse
+    return Phi, Gu, Gd, Q, R, N, d, np.zeros(3)
+
+
+def _cost_and_limit(Phi, Gu, Gd, Q, R, N, d, x0, a, row):
+    x, J, peak = x0.copy(), 0.0, 0.0
+    for k in range(len(a)):
+        J += x @ Q @ x + R[0, 0] * a[k] ** 2
+        x = Phi @ x + Gu[:, 0] * a[k] + Gd @ d[k]
+        peak = max(peak, abs(row @ x))
+    return J, peak
+
+
+def test_clairvoyant_with_rate_and_state_limits_matches_an_independent_solver():
+    prob = _small_problem()
+    Phi, Gu, Gd, Q, R, N, d, x0 = prob
+    T = d.shape[0]
+    row = np.array([1.0, 0.0, 0.0])
+    mc = 0.3
+    free = solve_clairvoyant(*prob, max_change=mc)
+    peak_free = _cost_and_limit(*prob, free.actions.astype(float), row)[1]
+    limit = 0.9 * peak_free
+    plan = solve_clairvoyant(*prob, max_change=mc, limit_row=row, limit=limit)
+    a = plan.actions.astype(float)
+    J, peak = _cost_and_limit(*prob, a, row)
+    assert plan.feasible and not plan.soft and peak <= limit
+    assert plan.cost > free.cost * 1.01  # the limit is active
+    assert np.isclose(abs(a[0]), mc, rtol=1e-5)  # and the rate limit
+    assert np.all(np.abs(a) <= 1) and np.all(np.abs(np.diff(np.r_[0.0, a])) <= mc)
+    assert plan.cost == pytest.approx(J, rel=1e-12)
+
+    # the same QP by SLSQP on the full (uncondensed) cost
+    D = np.eye(T) - np.eye(T, k=-1)
+
+    def lim(v):
+        x, out = x0.copy(), []
+        for k in range(T):
+            x = Phi @ x + Gu[:, 0] * v[k] + Gd @ d[k]
+            out.append(row @ x)
+        return np.array(out)
+
+    cons = [
+        {"type": "ineq", "fun": lambda v: mc - D @ v},
+        {"type": "ineq", "fun": lambda v: mc + D @ v},
+        {"type": "ineq", "fun": lambda v: limit - lim(v)},
+        {"type": "ineq", "fun": lambda v: limit + lim(v)},
+    ]
+    res = optimize.minimize(
+        lambda v: _cost_and_limit(*prob, v, row)[0],
+        np.zeros(T),
+        method="SLSQP",
+        bounds=[(-1, 1)] * T,
+        constraints=cons,
+        options={"ftol": 1e-14, "maxiter": 1000},
+    )
+    assert res.success
+    assert plan.cost <= res.fun * (1 + 1e-5)  # the QP tightens the limits by 1e-7 (rate), 1e-8
+    assert plan.cost == pytest.approx(res.fun, rel=1e-5)
+    np.testing.assert_allclose(a, res.x, atol=2e-3)
+
+
+def test_clairvoyant_reports_an_unavoidable_failure():
+    prob = _small_problem()
+    row = np.array([1.0, 0.0, 0.0])
+    plan = solve_clairvoyant(*prob, max_change=0.3, limit_row=row, limit=0.3)
+    assert plan.soft and not plan.feasible
+
+
+def _actions_and_returns(env, ctrl, seed):
+    obs, info = env.reset(seed=seed)
+    ctrl.reset(seed, info)
+    total, applied, commanded = 0.0, [], []
+    while True:
+        if ctrl.needs_state:
+            ctrl.observe_state(env.unwrapped.state)
+        a = ctrl.act(obs)
+        obs, r, term, trunc, info = env.step(a)
+        total += r
+        commanded.append(float(a[0]))
+        applied.append(info["action_applied"])
+        if term or trunc:
+            return total, np.array(commanded), np.array(applied), info["failure"]
+
+
+def test_clairvoyant_actions_are_applied_unchanged_and_its_cost_is_the_return():
+    env = make_env("saturated")
+    clair = Clairvoyant(env)
+    mc = env.unwrapped.batch_spec().max_change
+    completed = 0
+    for seed in range(2):
+        total, cmd, applied, failure = _actions_and_returns(env, clair, seed)
+        np.testing.assert_array_equal(cmd, applied)  # no saturation or rate limit alters them
+        assert np.all(np.abs(np.diff(np.r_[0.0, applied])) <= mc)
+        assert clair.plan.feasible == (failure is None)
+        if failure is None:
+            completed += 1
+            assert -total == pytest.approx(clair.plan.cost, rel=1e-9)
+    assert completed >= 1
+
+
+def test_clairvoyant_avoids_a_failure_that_lqr_does_not():
+    env = make_env("saturated")
+    lqr_total, _, _, lqr_failure = _actions_and_returns(env, LQR(env), 0)
+    total, _, _, failure = _actions_and_returns(env, Clairvoyant(env), 0)
+    assert lqr_failure == "tip_deflection"
+    assert failure is None and -total < -lqr_total
+
+
+def _dominance(scenarios, seeds):
+    """Clairvoyant cost <= every causal controller's cost on every episode it completes."""
+    report = {}
+    for scenario in scenarios:
+        env = make_env(scenario)
+        clair = Clairvoyant(env)
+        ctrls = [make_controller(name, env) for name in CAUSAL]
+        completed = 0
+        for seed in seeds:
+            opt = run_episode(env, clair, seed)
+            if opt["failure"]:
+                continue
+            completed += 1
+            J = -opt["return"]
+            assert J == pytest.approx(clair.plan.cost, rel=1e-9, abs=1e-12)
+            for ctrl in ctrls:
+                other = -run_episode(env, ctrl, seed)["return"]
+                assert J <= other * (1 + 1e-7) + 1e-9, (scenario, seed, ctrl.name, J, other)
+        report[scenario] = completed
+        assert completed > 0, scenario
+    return report
+
+
+def test_clairvoyant_dominates_every_controller_fast():
+    _dominance(["saturated", "gust"], range(2))
+
+
+@pytest.mark.slow
+def test_clairvoyant_dominates_every_controller_on_every_scenario():
+    _dominance(SCENARIOS, range(20))
+
+
+def test_lqr_is_redesigned_per_mach_and_lqr_fixed_is_not():
+    env = make_env("mach-random")
+    base = env.unwrapped
+    lqr, fixed = LQR(env), LQRFixed(env)
+    assert fixed.design_mach == pytest.approx(base.config.flight.mach_normal)
+    seen = {}
+    for seed in range(8):
+        _, info = env.reset(seed=seed)
+        lqr.reset(seed, info)
+        fixed.reset(seed, info)
+        Q, R, N = base.cost_matrices()
+        K = lqr_gain(base.plant.Phi, base.plant.Gamma_u, Q, R, N)[0]
+        np.testing.assert_allclose(lqr.K, K, rtol=1e-12)  # perfectly scheduled
+        assert fixed.K is fixed.K_fixed
+        same = np.allclose(lqr.K, fixed.K, rtol=1e-9, atol=0)
+        assert same == (abs(info["mach"] - fixed.design_mach) < 1e-9)
+        seen[info["mach"]] = seed
+    off = next(s for m, s in seen.items() if abs(m - fixed.design_mach) > 0.05)
+    j_lqr = run_episode(env, lqr, off)["return"]
+    j_fixed = run_episode(env, fixed, off)["return"]
+    assert j_lqr != j_fixed
+
+
+def test_lqr_fixed_is_lqr_on_a_single_mach_scenario():
+    env = make_env("gust")
+    lqr, fixed = LQR(env), make_controller("lqr-fixed", env)
+    assert isinstance(fixed, LQRFixed)
+    for seed in range(2):
+        a = run_episode(env, lqr, seed)
+        b = run_episode(env, fixed, seed)
+        assert a["return"] == b["return"]
+        np.testing.assert_array_equal(a["control_moment"], b["control_moment"])
