@@ -242,7 +242,11 @@ class Clairvoyant:
 
     exactly the reward and every constraint the env enforces, with Clarabel. Its actions are
     float32 values the env applies unchanged (no saturation or rate limiting alters them), so
-    no causal controller can do better on an episode it completes. When the failure limit
+    no causal controller can do better on an episode it completes (up to the QP's tightening
+    of the rate limit by :data:`RATE_MARGIN` and of the failure limit by :data:`LIMIT_MARGIN`,
+    relative, and the solver tolerance 1e-9; a rate limit, the lag and the failure limit are
+    taken from ``env.unwrapped``: ``batch_spec().max_change``, ``plant`` and
+    ``failure_limit``). When the failure limit
     cannot be respected (failure unavoidable), the limit becomes a penalised soft constraint
     and :attr:`plan` ``.feasible`` is False: that episode fails.
     """
@@ -400,7 +404,7 @@ def solve_clairvoyant(
     F_x, F_a = F[:, :n], F[:, n]
     p = F.shape[0]
     rho = float(np.max(np.abs(np.linalg.eigvals(Phi))))
-    if rho**T > 1e3:
+    if rho**T > 1e6:
         Kp = lqr_gain(Phi, Gamma_u, Q, R, N)[0][0]
     else:
         Kp = np.zeros(n)

@@ -216,32 +216,28 @@ def _actions_and_returns(env, ctrl, seed):
             return total, np.array(commanded), np.array(applied), info["failure"]
 
 
-def test_clairvoyant_actions_are_applied_unchanged_and_its_cost_is_the_return():
+def test_clairvoyant_actions_are_applied_unchanged_and_it_avoids_lqrs_failure():
     env = make_env("saturated")
     clair = Clairvoyant(env)
     mc = env.unwrapped.batch_spec().max_change
-    completed = 0
     for seed in range(2):
         total, cmd, applied, failure = _actions_and_returns(env, clair, seed)
         np.testing.assert_array_equal(cmd, applied)  # no saturation or rate limit alters them
         assert np.all(np.abs(np.diff(np.r_[0.0, applied])) <= mc)
-        assert clair.plan.feasible == (failure is None)
-        if failure is None:
-            completed += 1
-            assert -total == pytest.approx(clair.plan.cost, rel=1e-9)
-    assert completed >= 1
-
-
-def test_clairvoyant_avoids_a_failure_that_lqr_does_not():
-    env = make_env("saturated")
-    lqr_total, _, _, lqr_failure = _actions_and_returns(env, LQR(env), 0)
-    total, _, _, failure = _actions_and_returns(env, Clairvoyant(env), 0)
-    assert lqr_failure == "tip_deflection"
-    assert failure is None and -total < -lqr_total
+        assert clair.plan.feasible and failure is None
+        assert -total == pytest.approx(clair.plan.cost, rel=1e-9)
+        if seed == 0:  # LQR (saturated by the env) fails on this episode
+            lqr_total, _, _, lqr_failure = _actions_and_returns(env, LQR(env), seed)
+            assert lqr_failure == "tip_deflection" and -total < -lqr_total
 
 
 def _dominance(scenarios, seeds):
-    """Clairvoyant cost <= every causal controller's cost on every episode it completes."""
+    """Clairvoyant cost <= every causal controller's cost on every episode both complete.
+
+    Where the other controller fails, the clairvoyant completes, but the env's penalised return
+    of the failure (remaining steps at the limit deflection's cost only) can undercut the cost
+    of staying below the limit (gust, seed 19): those episodes compare outcomes, not costs.
+    """
     report = {}
     for scenario in scenarios:
         env = make_env(scenario)
@@ -256,8 +252,10 @@ def _dominance(scenarios, seeds):
             J = -opt["return"]
             assert J == pytest.approx(clair.plan.cost, rel=1e-9, abs=1e-12)
             for ctrl in ctrls:
-                other = -run_episode(env, ctrl, seed)["return"]
-                assert J <= other * (1 + 1e-7) + 1e-9, (scenario, seed, ctrl.name, J, other)
+                ep = run_episode(env, ctrl, seed)
+                if not ep["failure"]:
+                    other = -ep["return"]
+                    assert J <= other * (1 + 1e-7) + 1e-9, (scenario, seed, ctrl.name, J, other)
         report[scenario] = completed
         assert completed > 0, scenario
     return report
