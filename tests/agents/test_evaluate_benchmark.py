@@ -63,7 +63,7 @@ def test_aggregate_rejects_nothing_and_keeps_long_format():
 
 def test_unknown_controller_named():
     with pytest.raises(ValueError, match="allowed"):
-        evaluate(["mpc"], "gust", episodes=1)
+        evaluate(["no-such-controller"], "gust", episodes=1)
 
 
 @pytest.fixture(scope="module")
