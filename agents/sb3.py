@@ -25,23 +25,20 @@ from typing import Any
 import numpy as np
 import yaml
 
+from agents.registry import ALGOS, ENV_ID, EVAL_SEED
+
 __all__ = ["ALGOS", "SB3Policy", "load_hyperparameters", "train"]
 
 log = logging.getLogger(__name__)
 
-ALGOS = ("ppo", "sac", "td3")
-ENV_ID = "wing_env/GustAlleviation-v0"
 _ROOT = Path(__file__).resolve().parents[1]
-EVAL_SEED = 1_000_000  # the fixed evaluation episodes start here (disjoint from training seeds)
 _CKPT = re.compile(r"model_(\d+)_steps\.zip$")
 
 
 def _algo_class(algo: str):
-    import stable_baselines3 as sb3
+    from agents.registry import algo_class
 
-    if algo not in ALGOS:
-        raise ValueError(f"algo = {algo!r}: allowed {', '.join(ALGOS)}")
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+    return algo_class(algo)
 
 
 def _parse_policy_kwargs(text: str) -> dict[str, Any]:
@@ -135,7 +132,7 @@ def _make_train_env(scenario: str, n_envs: int, seed: int):
     except ImportError:
         from stable_baselines3.common.vec_env import DummyVecEnv
 
-        from agents.evaluate import make_env
+        from agents.envs import make_env
 
         venv = DummyVecEnv([lambda: make_env(scenario)] * n_envs)
         venv.seed(seed)  # sub-env i: seed + i
@@ -181,10 +178,11 @@ def train(
     progress_bar : bool
         Show SB3's progress bar (tqdm / rich).
     """
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
-    from agents.evaluate import make_env
+    from agents.callbacks import AtomicCheckpoint, SeededEval
+    from agents.envs import make_env
 
     cls = _algo_class(algo)
     hp = load_hyperparameters(algo, config)
@@ -231,49 +229,14 @@ def train(
     ckpt_steps = max(1, checkpoint_freq or max(total // 5, 1))
     on_policy = algo == "ppo"
 
-    class AtomicCheckpoint(BaseCallback):
-        """Model + VecNormalize about every ``ckpt_steps`` env steps, written atomically.
-
-        On-policy runs save at rollout boundaries (after the update), so a resumed run walks
-        the same rollout grid and ends on the same total number of steps.
-        """
-
-        last = model.num_timesteps
-
-        def _save(self) -> None:
-            steps = self.model.num_timesteps
-            if steps > 0 and steps - self.last >= ckpt_steps:
-                _save_run(self.model, out / "checkpoints", f"_{steps}_steps")
-                self.last = steps
-
-        def _on_rollout_start(self) -> None:
-            if on_policy:
-                self._save()
-
-        def _on_training_end(self) -> None:
-            steps = self.model.num_timesteps
-            if steps > self.last:
-                _save_run(self.model, out / "checkpoints", f"_{steps}_steps")
-                self.last = steps
-
-        def _on_step(self) -> bool:
-            if not on_policy:
-                self._save()
-            return True
-
-    class SeededEval(EvalCallback):
-        """EvalCallback on the same seeded episodes at every evaluation."""
-
-        def _on_step(self) -> bool:
-            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
-                self.eval_env.seed(EVAL_SEED)
-            return super()._on_step()
-
     callbacks = CallbackList(
         [
-            AtomicCheckpoint(),
+            AtomicCheckpoint(
+                out / "checkpoints", ckpt_steps, on_policy, _save_run, model.num_timesteps
+            ),
             SeededEval(
                 eval_env,
+                eval_seed=EVAL_SEED,
                 n_eval_episodes=eval_episodes,
                 eval_freq=eval_every,
                 log_path=str(out / "eval"),

@@ -1,5 +1,5 @@
 # TD3 hyperparameters in rl-zoo3's format (one block per env id). Units: steps.
-wing_env/GustAlleviation-v0:
+wing_env/GustAlleviation-v1:
   n_envs: 1
   n_timesteps: !!float 1e5
   policy: MlpPolicy
