@@ -1,8 +1,10 @@
-"""One evaluator for every controller: seeded episodes -> per-episode metrics -> CIs.
+"""One evaluator for every controller: seeded episodes -> per-episode records -> CIs.
 
 Every controller sees the same event schedules: episode i of a scenario is ``env.reset(seed=
-seed + i)``, whichever controller runs it. Episodes are independent tasks dispatched by an
-executor (``agents.executor``), so the same seeds give the same numbers on any backend.
+seed + i)``, whichever controller runs it. A record is keyed by ``scenario, controller,
+train_seed`` (None for model-based controllers) and ``episode_seed``. Episodes are
+independent tasks dispatched by an executor (``agents.executor``), so the same seeds give the
+same numbers on any backend.
 
 Metrics per episode (SI): ``return``, ``peak_tip_deflection_m``, ``rms_tip_deflection_m``,
 ``peak_tip_twist_rad``, ``rms_tip_twist_rad``, ``peak_root_bending_moment_nm``,
@@ -22,10 +24,13 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Controller, OpenLoop
+from agents.base import Controller
+from agents.envs import make_env
+from agents.registry import CONTROLLERS, get, make_controller
 
 __all__ = [
     "CONTROLLERS",
+    "RECORD_KEYS",
     "EpisodeTask",
     "aggregate",
     "bootstrap_ci",
@@ -36,8 +41,7 @@ __all__ = [
     "run_task",
 ]
 
-ENV_ID = "wing_env/GustAlleviation-v0"
-CONTROLLERS = ("openloop", "lqr", "lqg", "clairvoyant", "ppo", "sac", "td3")
+RECORD_KEYS = ("scenario", "controller", "train_seed", "episode_seed")
 EPISODE_METRICS = (
     "return",
     "peak_tip_deflection_m",
@@ -52,50 +56,13 @@ EPISODE_METRICS = (
 )
 
 
-def make_env(scenario: str = "gust", **env_kwargs: Any):
-    """The registered env (``gymnasium.make``) for a scenario."""
-    import gymnasium as gym
-
-    import wing_env  # noqa: F401  (registration)
-
-    return gym.make(ENV_ID, scenario=scenario, **env_kwargs)
-
-
-def make_controller(name: str, env: Any, model: str | None = None) -> Controller:
-    """A controller by name: openloop, lqr, lqg, clairvoyant, or ppo/sac/td3 (needs ``model``).
-
-    Parameters
-    ----------
-    name : str
-        Controller name (:data:`CONTROLLERS`).
-    env : gymnasium.Env
-        The env it will run on (model-based controllers read its plant).
-    model : str, optional
-        Folder of a trained SB3 run (``model.zip`` and ``vecnormalize.pkl``).
-    """
-    if name == "openloop":
-        return OpenLoop()
-    if name in ("lqr", "lqg", "clairvoyant"):
-        from agents import lqr
-
-        cls = {"lqr": lqr.LQR, "lqg": lqr.LQG, "clairvoyant": lqr.Clairvoyant}[name]
-        return cls(env)
-    if name in ("ppo", "sac", "td3"):
-        if model is None:
-            raise ValueError(f"controller = {name}: needs --model (a trained run folder)")
-        from agents.sb3 import SB3Policy
-
-        return SB3Policy(model, algo=name)
-    raise ValueError(f"controller = {name!r}: allowed {', '.join(CONTROLLERS)}")
-
-
 def run_episode(env: Any, controller: Controller, seed: int) -> dict[str, Any]:
     """Run one seeded episode; return its metrics and time histories.
 
     Returns
     -------
     dict
-        The metrics of :data:`EPISODE_METRICS` plus ``seed``, ``steps`` and arrays
+        The metrics of :data:`EPISODE_METRICS` plus ``episode_seed``, ``steps`` and arrays
         ``time``, ``tip_deflection``, ``tip_twist``, ``control_moment``.
     """
     obs, info = env.reset(seed=seed)
@@ -120,7 +87,7 @@ def run_episode(env: Any, controller: Controller, seed: int) -> dict[str, Any]:
     arr = {k: np.asarray(v) for k, v in hist.items()}
     u = arr["control_moment"][:-1] if len(times) > 1 else arr["control_moment"]
     return {
-        "seed": int(seed),
+        "episode_seed": int(seed),
         "steps": len(times) - 1,
         "return": float(total),
         "peak_tip_deflection_m": float(np.max(np.abs(arr["tip_deflection"]))),
@@ -141,12 +108,17 @@ def run_episode(env: Any, controller: Controller, seed: int) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class EpisodeTask:
-    """One independent unit of work: a controller on one seeded episode of a scenario."""
+    """One independent unit of work: a controller on one seeded episode of a scenario.
+
+    ``train_seed`` names the training run of a learned controller (``model`` is its folder);
+    None for model-based controllers.
+    """
 
     scenario: str
     controller: str
     seed: int
     model: str | None = None
+    train_seed: int | None = None
     env_kwargs: tuple[tuple[str, Any], ...] = ()
     keep_history: bool = False
 
@@ -162,9 +134,13 @@ def run_task(task: EpisodeTask) -> dict[str, Any]:
     if not task.keep_history:
         for k in ("time", "tip_deflection", "tip_twist", "control_moment"):
             out.pop(k)
-    out["scenario"] = task.scenario
-    out["controller"] = task.controller
-    return out
+    head = {
+        "scenario": task.scenario,
+        "controller": task.controller,
+        "train_seed": task.train_seed,
+        "episode_seed": out.pop("episode_seed"),
+    }
+    return {**head, **out}
 
 
 def bootstrap_ci(
@@ -193,10 +169,14 @@ def bootstrap_ci(
 
 def _paired(episodes: list[dict[str, Any]]) -> None:
     """Add the open-loop-relative metrics in place (same scenario and seed)."""
-    by_key = {(e["scenario"], e["controller"], e["seed"]): e for e in episodes}
+    by_key = {
+        (e["scenario"], e["controller"], e["episode_seed"]): e
+        for e in episodes
+        if not get(e["controller"]).learned
+    }
     for e in episodes:
-        ref = by_key.get((e["scenario"], "openloop", e["seed"]))
-        opt = by_key.get((e["scenario"], "clairvoyant", e["seed"]))
+        ref = by_key.get((e["scenario"], "openloop", e["episode_seed"]))
+        opt = by_key.get((e["scenario"], "clairvoyant", e["episode_seed"]))
         e["reduction_peak_tip_deflection_pct"] = (
             100.0 * (1.0 - e["peak_tip_deflection_m"] / ref["peak_tip_deflection_m"])
             if ref is not None and ref["peak_tip_deflection_m"] > 0
@@ -217,14 +197,18 @@ AGGREGATE_METRICS = (*EPISODE_METRICS, "reduction_peak_tip_deflection_pct", "eff
 
 
 def aggregate(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Long-format rows {scenario, controller, metric, mean, ci_low, ci_high, n}."""
+    """Long-format rows {scenario, controller, metric, mean, ci_low, ci_high, n}.
+
+    Adds the open-loop-relative metrics to the records in place. A learned controller's
+    records of all its training runs are pooled (``n`` counts runs x episodes).
+    """
     _paired(episodes)
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for e in episodes:
         groups.setdefault((e["scenario"], e["controller"]), []).append(e)
     rows = []
     for (scenario, controller), eps in groups.items():
-        eps = sorted(eps, key=lambda e: e["seed"])
+        eps = sorted(eps, key=lambda e: (e["train_seed"] or 0, e["episode_seed"]))
         for metric in AGGREGATE_METRICS:
             vals = [float(e[metric]) for e in eps]
             mean, lo, hi = bootstrap_ci(vals)
@@ -241,6 +225,21 @@ def aggregate(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 }
             )
     return rows
+
+
+def _train_seed(model: str | None) -> int | None:
+    """The training seed recorded in a run folder's ``run.json`` (None if unknown)."""
+    if model is None:
+        return None
+    import json
+    from pathlib import Path
+
+    path = Path(model)
+    path = (path.parent if path.suffix == ".zip" else path) / "run.json"
+    try:
+        return int(json.loads(path.read_text())["seed"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def evaluate(
@@ -267,14 +266,13 @@ def evaluate(
 
     names = list(dict.fromkeys(["openloop", *controllers, "clairvoyant"]))
     for name in names:
-        if name not in CONTROLLERS:
-            raise ValueError(f"controller = {name!r}: allowed {', '.join(CONTROLLERS)}")
+        get(name)
     if episodes < 1:
         raise ValueError(f"episodes = {episodes}: must be >= 1")
     models = models or {}
     kw = tuple(sorted((env_kwargs or {}).items()))
     tasks = [
-        EpisodeTask(scenario, name, seed + i, models.get(name), kw)
+        EpisodeTask(scenario, name, seed + i, models.get(name), _train_seed(models.get(name)), kw)
         for name in names
         for i in range(episodes)
     ]

@@ -157,9 +157,15 @@ _SPECS = (
         "agents.lqr:Clairvoyant",
         "optimal actions knowing the whole episode (the bound)",
     ),
-    ControllerSpec("ppo", "learned", "agents.sb3:SB3Policy", "SB3 PPO", algo="stable_baselines3:PPO"),
-    ControllerSpec("sac", "learned", "agents.sb3:SB3Policy", "SB3 SAC", algo="stable_baselines3:SAC"),
-    ControllerSpec("td3", "learned", "agents.sb3:SB3Policy", "SB3 TD3", algo="stable_baselines3:TD3"),
+    ControllerSpec(
+        "ppo", "learned", "agents.sb3:SB3Policy", "SB3 PPO", algo="stable_baselines3:PPO"
+    ),
+    ControllerSpec(
+        "sac", "learned", "agents.sb3:SB3Policy", "SB3 SAC", algo="stable_baselines3:SAC"
+    ),
+    ControllerSpec(
+        "td3", "learned", "agents.sb3:SB3Policy", "SB3 TD3", algo="stable_baselines3:TD3"
+    ),
 )
 CONTROLLERS: dict[str, ControllerSpec] = {s.name: s for s in _SPECS}
 MODEL_BASED = tuple(s.name for s in _SPECS if not s.learned)

@@ -13,7 +13,14 @@ import numpy as np  # noqa: E402
 
 from wing_env.report.io import atomic_write_bytes  # noqa: E402
 
-__all__ = ["plot_response", "plot_root_locus", "save_figure"]
+__all__ = [
+    "plot_learning_curves",
+    "plot_paired_differences",
+    "plot_performance_profiles",
+    "plot_response",
+    "plot_root_locus",
+    "save_figure",
+]
 
 
 def save_figure(fig, path: str | Path) -> Path:
@@ -174,4 +181,86 @@ def plot_benchmark_bars(
     for ax in np.ravel(axes)[n:]:
         ax.set_visible(False)
     fig.suptitle(f"{scenario}: mean and 95 % bootstrap CI", fontsize=10)
+    return save_figure(fig, path)
+
+
+def plot_paired_differences(stats: dict, path: str | Path, scenario: str) -> Path | None:
+    """Paired per-episode efficacy differences (mean, 95 % CI) of each controller vs LQR / MPC.
+
+    Returns None (and writes nothing) when no reference was run.
+    """
+    per = stats["controllers"]
+    refs = [r for r in ("lqr", "mpc") if r in per]
+    if not refs:
+        return None
+    fig, axes = plt.subplots(
+        1, len(refs), figsize=(5.5 * len(refs), 0.45 * len(per) + 1.6), layout="constrained"
+    )
+    for ax, ref in zip(np.atleast_1d(axes), refs):
+        names = [c for c, e in per.items() if ref in e["vs"]]
+        y = np.arange(len(names))
+        for k, c in enumerate(names):
+            d = per[c]["vs"][ref]["efficacy_difference"]
+            if not np.isfinite(d["estimate"]):
+                continue
+            ax.errorbar(
+                d["estimate"],
+                k,
+                xerr=[[d["estimate"] - d["ci_low"]], [d["ci_high"] - d["estimate"]]],
+                fmt="o",
+                color="tab:blue",
+                capsize=3,
+            )
+        ax.axvline(0.0, color="k", lw=0.8)
+        ax.set_yticks(
+            y, [f"{c} (n = {per[c]['vs'][ref]['efficacy_difference']['n']})" for c in names]
+        )
+        ax.set_xlabel(f"efficacy − efficacy of {ref} (per episode)")
+        ax.grid(alpha=0.3, axis="x")
+        ax.set_title(f"{scenario}: paired differences vs {ref}", fontsize=10)
+    return save_figure(fig, path)
+
+
+def plot_performance_profiles(stats: dict, path: str | Path, scenario: str) -> Path:
+    """Performance profiles of efficacy: fraction of runs x episodes with efficacy > tau."""
+    taus = np.asarray(stats["profile_taus"])
+    fig, ax = plt.subplots(figsize=(7, 4.2), layout="constrained")
+    for c, p in stats["profiles"].items():
+        (line,) = ax.plot(taus, p["profile"], lw=1.3, label=c)
+        ax.fill_between(taus, p["low"], p["high"], color=line.get_color(), alpha=0.2, lw=0)
+    ax.set_xlabel(r"efficacy threshold $\tau$")
+    ax.set_ylabel(r"fraction of runs x episodes with efficacy > $\tau$")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{scenario}: performance profile (n = {stats['efficacy_episodes']})", fontsize=10)
+    return save_figure(fig, path)
+
+
+def plot_learning_curves(curves: list[dict], path: str | Path, scenario: str) -> Path:
+    """Eval return vs env steps, mean and 95 % bootstrap CI over training seeds, per algorithm.
+
+    Parameters
+    ----------
+    curves : list of dict
+        ``{controller, train_seed, timesteps, mean_return}`` of each training run.
+    """
+    from agents.evaluate import bootstrap_ci
+
+    fig, ax = plt.subplots(figsize=(7, 4.2), layout="constrained")
+    for algo in sorted({c["controller"] for c in curves}):
+        runs = [c for c in curves if c["controller"] == algo]
+        n = min(len(c["timesteps"]) for c in runs)
+        if n == 0:
+            continue
+        steps = np.asarray(runs[0]["timesteps"][:n])
+        vals = np.array([c["mean_return"][:n] for c in runs])
+        ci = np.array([bootstrap_ci(vals[:, k]) for k in range(n)])
+        (line,) = ax.plot(steps, ci[:, 0], "o-", lw=1.3, label=f"{algo} ({len(runs)} seeds)")
+        ax.fill_between(steps, ci[:, 1], ci[:, 2], color=line.get_color(), alpha=0.2, lw=0)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("eval return (mean over the callback's episodes)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{scenario}: learning curves", fontsize=10)
     return save_figure(fig, path)
