@@ -519,6 +519,14 @@ def write_docs_results(
 
 
 # --------------------------------------------------------------------------- the run
+def _eval_freq(timesteps: int | None, hp: dict[str, Any]) -> int | None:
+    """Two evaluations per smoke run: at half and at the end of the first rollout or run."""
+    if timesteps is None:
+        return None
+    rollout = int(hp.get("n_steps", 0)) * int(hp["n_envs"])  # on-policy: a full rollout runs
+    return max(1, max(int(timesteps), rollout) // 2)
+
+
 def _resolve(requested, preset, available, what: str) -> tuple[list[str], list[str]]:
     """Requested names must all be available; preset names that are not are reported."""
     if requested is not None:
@@ -629,7 +637,7 @@ def run_benchmark(
             timesteps,
             str(runs_root / f"{algo}-{sc}-seed{ts}"),
             preset["eval_episodes"],
-            max(1, timesteps // 2) if quick and timesteps else None,
+            _eval_freq(timesteps, hps[algo]) if quick else None,
         )
         for algo in learned
         for sc in scenarios

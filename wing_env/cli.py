@@ -247,9 +247,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate controllers on seeded episodes of a scenario."""
     from agents.evaluate import evaluate
     from agents.executor import make_executor
+    from agents.registry import LEARNED
 
     names = [c.strip() for c in args.controller.split(",") if c.strip()]
-    models = {n: args.model for n in names if n in ("ppo", "sac", "td3")}
+    models = {n: args.model for n in names if n in LEARNED}
     res = evaluate(
         names,
         args.scenario,
@@ -278,7 +279,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     from agents.benchmark import run_benchmark
 
     scen = tuple(s for s in (args.scenarios or "").split(",") if s) or None
-    ctrl = tuple(c for c in args.controllers.split(",") if c)
+    ctrl = tuple(c for c in (args.controllers or "").split(",") if c) or None
     path = run_benchmark(
         args.name or ("quick" if args.quick else "benchmark"),
         quick=args.quick,
@@ -286,12 +287,22 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         episodes=args.episodes,
         controllers=ctrl,
         timesteps=args.timesteps,
+        train_seeds=args.train_seeds,
         seed=args.seed,
         backend=args.backend,
         workers=args.workers,
         out_root=args.out,
     )
     print(f"report written to {path}")
+    return 0
+
+
+def cmd_report_docs(args: argparse.Namespace) -> int:
+    """Regenerate the results section of docs/benchmark.md from a results.json."""
+    from agents.benchmark import write_docs_results
+
+    path = write_docs_results(args.results, args.doc)
+    print(f"results section written to {path}")
     return 0
 
 
@@ -331,6 +342,8 @@ def _add_config_options(p: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
+    from agents.registry import ALGOS, CONTROLLERS
+
     parser = argparse.ArgumentParser(
         prog="wing-env",
         description="Aeroelastic model of composite wings in supersonic flight (SI units).",
@@ -402,7 +415,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("train", help="train an SB3 policy (PPO, SAC, TD3) on a scenario")
-    p.add_argument("--algo", choices=["ppo", "sac", "td3"], default="ppo", help="algorithm")
+    p.add_argument("--algo", choices=list(ALGOS), default="ppo", help="algorithm")
     p.add_argument("--scenario", default="gust", help="env scenario (configs/scenarios)")
     p.add_argument("--seed", type=int, default=0, help="training seed")
     p.add_argument("--timesteps", type=int, help="total env steps (default: the agent config)")
@@ -417,7 +430,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--controller",
         default="lqr",
-        help="comma-separated: openloop, lqr, lqg, clairvoyant, ppo, sac, td3",
+        help="comma-separated: " + ", ".join(CONTROLLERS),
     )
     p.add_argument("--model", help="trained run folder for ppo/sac/td3")
     p.add_argument("--scenario", default="gust", help="env scenario")
@@ -429,21 +442,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("benchmark", help="controllers x scenarios x seeds -> report")
-    p.add_argument("--quick", action="store_true", help="3 scenarios, 8 seeds, short PPO (<5 min)")
+    p.add_argument(
+        "--quick", action="store_true", help="smoke run: 6 episodes, 2 short PPO runs (~1 min)"
+    )
     p.add_argument("--name", help="report name (reports/<name>/)")
     p.add_argument("--out", default="reports", help="parent folder of the report")
     p.add_argument("--scenarios", help="comma-separated scenarios (default: preset)")
     p.add_argument(
         "--controllers",
-        default="openloop,lqr,lqg,clairvoyant,ppo",
-        help="comma-separated controllers",
+        help="comma-separated controllers (default: the preset's; allowed "
+        + ", ".join(CONTROLLERS)
+        + ")",
     )
     p.add_argument("--episodes", type=int, help="episodes per scenario (default: preset)")
     p.add_argument("--timesteps", type=int, help="training steps per policy (default: preset)")
+    p.add_argument(
+        "--train-seeds", type=int, help="training runs per learned controller (default: preset)"
+    )
     p.add_argument("--seed", type=int, default=0, help="first seed")
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="executor")
     p.add_argument("--workers", type=int, default=1, help="worker processes")
     p.set_defaults(func=cmd_benchmark)
+
+    p = sub.add_parser(
+        "report-docs", help="regenerate the results section of docs/benchmark.md from results.json"
+    )
+    p.add_argument("results", help="a benchmark's results.json")
+    p.add_argument("--doc", default="docs/benchmark.md", help="Markdown file to update")
+    p.set_defaults(func=cmd_report_docs)
     return parser
 
 

@@ -3,8 +3,9 @@ import json
 import numpy as np
 import pytest
 
-from agents.benchmark import run_benchmark
-from agents.evaluate import aggregate, bootstrap_ci, evaluate
+from agents import registry
+from agents.benchmark import claims, run_benchmark, write_docs_results
+from agents.evaluate import RECORD_KEYS, aggregate, bootstrap_ci, evaluate
 from agents.executor import LocalExecutor
 
 METRICS = {
@@ -38,6 +39,9 @@ def test_evaluate_pairs_with_open_loop_and_clairvoyant():
     assert 0 < rows[("lqr", "efficacy")]["mean"] <= 1.0 + 1e-9
     assert rows[("lqr", "reduction_peak_tip_deflection_pct")]["mean"] > 10.0
     assert rows[("lqr", "return")]["n"] == 3
+    for e in res["episodes"]:
+        assert tuple(e)[:4] == RECORD_KEYS and e["train_seed"] is None
+    assert sorted({e["episode_seed"] for e in res["episodes"]}) == [5, 6, 7]
 
 
 def test_process_pool_gives_the_same_numbers():
@@ -51,7 +55,8 @@ def test_aggregate_rejects_nothing_and_keeps_long_format():
         {
             "scenario": "s",
             "controller": "openloop",
-            "seed": 0,
+            "train_seed": None,
+            "episode_seed": 0,
             **{m: 1.0 for m in METRICS},
             "peak_control_nm": 0.0,
             "failure": 0,
@@ -63,7 +68,7 @@ def test_aggregate_rejects_nothing_and_keeps_long_format():
 
 def test_unknown_controller_named():
     with pytest.raises(ValueError, match="allowed"):
-        evaluate(["mpc"], "gust", episodes=1)
+        evaluate(["nope"], "gust", episodes=1)
 
 
 @pytest.fixture(scope="module")
@@ -75,27 +80,100 @@ def bench(tmp_path_factory):
         scenarios=("gust",),
         episodes=2,
         timesteps=256,
+        controllers=CONTROLLERS,
         out_root=root / "reports",
         runs_root=root / "runs",
     )
     return root, path.parent
 
 
+CONTROLLERS = ("openloop", "lqr", "lqg", "clairvoyant", "ppo")
+
+
 def test_quick_benchmark_report(bench):
     root, folder = bench
     data = json.loads((folder / "results.json").read_text())
     assert {r["metric"] for r in data["results"]} >= METRICS
-    assert {r["controller"] for r in data["results"]} == {
-        "openloop",
-        "lqr",
-        "lqg",
-        "clairvoyant",
-        "ppo",
-    }
+    assert {r["controller"] for r in data["results"]} == set(CONTROLLERS)
     assert "gust" in data["scenarios"] and "numpy" in data["packages"]
     html = (folder / "report.html").read_text()
-    assert html.count("data:image/png;base64") >= 2
+    assert html.count("data:image/png;base64") >= 5  # paired, profile, learning, metrics, history
     assert [p.name for p in (root / "reports").iterdir()] == ["t"]
+
+
+def test_results_schema_records_and_seeds(bench):
+    _, folder = bench
+    data = json.loads((folder / "results.json").read_text())
+    eps = data["episodes"]
+    for e in eps:
+        assert tuple(e)[:4] == RECORD_KEYS
+        assert (e["train_seed"] is None) == (e["controller"] != "ppo")
+        assert e["episode_seed"] in registry.EPISODE_SEEDS
+    ppo = [e for e in eps if e["controller"] == "ppo"]
+    assert sorted({e["train_seed"] for e in ppo}) == [0, registry.TRAIN_SEED_STRIDE]
+    assert len(ppo) == 2 * 2  # 2 training runs x 2 episodes, paired on the same episode seeds
+    meta = data["metadata"]
+    assert meta["package_version"] and meta["env_id"] == registry.ENV_ID
+    sha = meta["config_sha256"]
+    assert len(sha["wing"]) == 64 and set(sha["scenarios"]) == {"gust"} and "ppo" in sha["agents"]
+    assert meta["any_training_resumed"] is False
+    assert [t["resumed"] for t in meta["training_runs"]] == [False, False]
+    st = data["statistics"]["gust"]
+    cf = st["clairvoyant_failures"]
+    assert cf["count"] == len(cf["episode_seeds"]) and cf["share"] == cf["count"] / 2
+    assert st["efficacy_episodes"] == 2 - cf["count"]
+    assert set(st["controllers"]["ppo"]["vs"]) == {"lqr"}  # mpc not run
+    assert st["controllers"]["ppo"]["runs"] == 2
+    curves = [c for c in data["learning_curves"] if c["controller"] == "ppo"]
+    assert len(curves) == 2 and all(len(c["timesteps"]) >= 1 for c in curves)
+
+
+def test_report_docs_regenerates_the_section(bench, tmp_path):
+    _, folder = bench
+    doc = tmp_path / "docs" / "benchmark.md"
+    doc.parent.mkdir()
+    doc.write_text("# Benchmark\n\nhand-written text\n")
+    write_docs_results(folder / "results.json", doc)
+    first = doc.read_text()
+    assert "hand-written text" in first and first.count("benchmark-results:begin") == 1
+    assert "Scenario `gust`" in first and "(img/benchmark/profile_gust.png)" in first
+    assert (doc.parent / "img" / "benchmark" / "profile_gust.png").exists()
+    write_docs_results(folder / "results.json", doc)  # idempotent: the section is replaced
+    assert doc.read_text() == first
+    with pytest.raises(ValueError, match="results file"):
+        write_docs_results(tmp_path / "missing.json", doc)
+
+
+def _summary(p_low, p_high, n=20, c="ppo"):
+    iv = {"estimate": 0.5 * (p_low + p_high), "ci_low": p_low, "ci_high": p_high, "n": n}
+    return {
+        "controllers": {
+            c: {"runs": 2, "efficacy_above_bound": 0, "vs": {"lqr": {"p_improvement": iv}}}
+        }
+    }
+
+
+def test_claims_only_where_the_ci_excludes_one_half():
+    assert "exceeds `lqr`'s" in claims(_summary(0.6, 0.9))["hold"][0]
+    assert "`lqr`'s efficacy exceeds `ppo`'s" in claims(_summary(0.1, 0.4))["hold"][0]
+    c = claims(_summary(0.4, 0.7))
+    assert c["hold"] == [] and "contains 0.5" in c["open"][0]
+    few = claims(_summary(0.6, 0.9, n=5))
+    assert few["hold"] == [] and "too few" in few["open"][0]
+    assert claims(_summary(0.6, 0.9, c="openloop")) == {"hold": [], "open": []}
+
+
+def test_benchmark_rejects_unavailable_and_bad_settings(tmp_path):
+    registry.CONTROLLERS["x"] = registry.ControllerSpec("x", "model-based", "agents.nope:X", "")
+    try:
+        with pytest.raises(ValueError, match="controller = x: not available"):
+            run_benchmark("u", quick=True, controllers=("x",), out_root=tmp_path)
+    finally:
+        del registry.CONTROLLERS["x"]
+    with pytest.raises(ValueError, match="scenario = nope: not available"):
+        run_benchmark("u", quick=True, scenarios=("nope",), out_root=tmp_path)
+    with pytest.raises(ValueError, match="seed = 1000: must be in"):
+        run_benchmark("u", quick=True, scenarios=("gust",), seed=1000, out_root=tmp_path)
 
 
 def test_benchmark_results_are_byte_identical_for_the_same_seeds(bench, tmp_path):
@@ -106,6 +184,7 @@ def test_benchmark_results_are_byte_identical_for_the_same_seeds(bench, tmp_path
         scenarios=("gust",),
         episodes=2,
         timesteps=256,
+        controllers=CONTROLLERS,
         out_root=tmp_path / "again",
         runs_root=tmp_path / "runs2",
     )

@@ -1,0 +1,84 @@
+import re
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+from agents import registry
+from agents.envs import make_env
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_every_controller_has_a_kind_and_a_lazy_factory():
+    for spec in registry.CONTROLLERS.values():
+        assert spec.kind in ("model-based", "learned")
+        assert re.fullmatch(r"[\w.]+:\w+", spec.factory)
+    assert registry.ALGOS == registry.LEARNED == ("ppo", "sac", "td3")
+    for name in ("openloop", "lqr", "lqr-fixed", "lqg", "mpc", "mpc-lqg", "clairvoyant"):
+        assert name in registry.MODEL_BASED
+    assert registry.get("lqr-fixed").mach_varying_only
+
+
+def test_env_id_is_registered_and_used():
+    assert registry.ENV_ID == "wing_env/GustAlleviation-v1"
+    import wing_env  # noqa: F401
+
+    assert registry.ENV_ID in gym.registry
+    env = make_env("boom")
+    assert env.spec.id == registry.ENV_ID
+    env.close()
+
+
+def test_names_and_env_id_are_written_once():
+    """The algorithm tuple and the env id appear only in the registry (agents/, the CLI)."""
+    files = [*sorted((ROOT / "agents").glob("*.py")), ROOT / "wing_env" / "cli.py"]
+    for path in files:
+        if path.name == "registry.py":
+            continue
+        text = path.read_text()
+        assert not re.search(r"[(\[]\s*[\"']ppo[\"'],\s*[\"']sac[\"'],\s*[\"']td3[\"']", text), path
+        assert not re.search(r"[\"']wing_env/GustAlleviation-v\d", text), path  # a literal
+
+
+def test_make_controller_builds_and_names_errors():
+    env = make_env("gust")
+    assert registry.make_controller("lqr", env).name == "lqr"
+    assert registry.make_controller("openloop", env).name == "openloop"
+    with pytest.raises(ValueError, match="allowed"):
+        registry.make_controller("nope", env)
+    with pytest.raises(ValueError, match="needs --model"):
+        registry.make_controller("ppo", env)
+    with pytest.raises(ValueError, match="algo = 'dqn'"):
+        registry.algo_class("dqn")
+    env.close()
+
+
+def test_availability_is_checked_without_building():
+    assert registry.is_available("lqr") and registry.is_available("ppo")
+    fake = registry.ControllerSpec("x", "model-based", "agents.no_such_module:X", "")
+    registry.CONTROLLERS["x"] = fake
+    try:
+        assert not registry.is_available("x")
+        with pytest.raises(ValueError, match="not available"):
+            registry.make_controller("x", None)
+    finally:
+        del registry.CONTROLLERS["x"]
+
+
+def test_seed_ranges_are_disjoint_and_enforced():
+    r = registry
+    assert not r.TRAIN_SEEDS.overlaps(r.EVAL_CALLBACK_SEEDS)
+    assert not r.EVAL_CALLBACK_SEEDS.overlaps(r.EPISODE_SEEDS)
+    assert not r.TRAIN_SEEDS.overlaps(r.EPISODE_SEEDS)
+    r.check_seeds({"training": [0, 1007], "benchmark episodes": [2_000_000]})
+    with pytest.raises(ValueError, match=r"benchmark episodes seed = 5: must be an int in"):
+        r.check_seeds({"benchmark episodes": [5]})
+    with pytest.raises(ValueError, match="training seed = 1000000"):
+        r.check_seeds({"training": [1_000_000]})
+    with pytest.raises(ValueError, match="allowed"):
+        r.check_seeds({"testing": [1]})
+    a = r.SeedRange("training", 0, 100)
+    b = r.SeedRange("benchmark episodes", 50, 200)
+    with pytest.raises(ValueError, match="overlap"):
+        r.check_seeds({}, ranges=(a, b))
