@@ -51,12 +51,13 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 QUICK = {
-    "scenarios": ("gust", "saturated", "mach-random", "servo", "flutter"),
+    "scenarios": ("gust", "mach-random", "servo", "flutter"),
     "controllers": ("openloop", "lqr", "lqr-fixed", "lqg", "mpc", "clairvoyant", "ppo"),
-    "episodes": 6,
-    "timesteps": 4096,  # one PPO rollout (8 envs x 512 steps): a smoke run, not a trained policy
+    "episodes": 4,
+    "timesteps": 1024,  # one PPO rollout (2 envs x 512 steps): a smoke run, not a trained policy
+    "n_envs": 2,
     "train_seeds": 2,
-    "eval_episodes": 2,
+    "eval_episodes": 1,
     "resamples": 1000,
 }
 FULL = {
@@ -82,6 +83,7 @@ FULL = {
     ),
     "episodes": 40,
     "timesteps": None,  # the agent config's n_timesteps
+    "n_envs": None,  # the agent config's
     "train_seeds": 5,
     "eval_episodes": 5,
     "resamples": 2000,
@@ -111,6 +113,7 @@ class TrainTask:
     out: str
     eval_episodes: int = 5
     eval_freq: int | None = None
+    n_envs: int | None = None
 
 
 def run_train_task(task: TrainTask) -> str:
@@ -128,6 +131,7 @@ def run_train_task(task: TrainTask) -> str:
         task.out,
         eval_episodes=task.eval_episodes,
         eval_freq=task.eval_freq,
+        n_envs=task.n_envs,
         progress_bar=False,
     )
     return task.out
@@ -610,6 +614,9 @@ def run_benchmark(
     }
     learned = [c for c in names if registry.get(c).learned]
     hps = {a: load_hyperparameters(a) for a in learned}
+    if preset["n_envs"]:
+        for hp in hps.values():
+            hp["n_envs"] = preset["n_envs"]
 
     ep_seeds = [registry.EPISODE_SEEDS.start + seed + i for i in range(episodes)]
     tr_seeds = [registry.TRAIN_SEED_STRIDE * j + seed for j in range(n_train)]
@@ -638,6 +645,7 @@ def run_benchmark(
             str(runs_root / f"{algo}-{sc}-seed{ts}"),
             preset["eval_episodes"],
             _eval_freq(timesteps, hps[algo]) if quick else None,
+            preset["n_envs"],
         )
         for algo in learned
         for sc in scenarios
@@ -657,18 +665,23 @@ def run_benchmark(
             ]
         return [EpisodeTask(sc, c, s, keep_history=keep) for s in seeds]
 
-    tasks = [t for sc in scenarios for c in per_sc[sc] for t in tasks_for(sc, c, ep_seeds)]
-    log.info("evaluating %d episodes", len(tasks))
-    eps = executor.map(run_task, tasks)
-    rows = aggregate(eps)
-    statistics = summarize(eps, per_sc, n_resamples=preset["resamples"], seed=seed)
-    hist_tasks = [
+    # the first episode of each controller (first training run) keeps its time histories
+    tasks = [
         t
         for sc in scenarios
         for c in per_sc[sc]
-        for t in tasks_for(sc, c, ep_seeds[:1], keep=True)[:1]
+        for t in tasks_for(sc, c, ep_seeds[:1], keep=True)[:1] + tasks_for(sc, c, ep_seeds)[1:]
     ]
-    histories = executor.map(run_task, hist_tasks)
+    log.info("evaluating %d episodes", len(tasks))
+    eps = executor.map(run_task, tasks)
+    hist_keys = ("time", "tip_deflection", "tip_twist", "control_moment")
+    histories = []
+    for e in eps:
+        if "time" in e:
+            histories.append({k: e[k] for k in ("scenario", "controller", "episode_seed")})
+            histories[-1].update({k: e.pop(k) for k in hist_keys})
+    rows = aggregate(eps)
+    statistics = summarize(eps, per_sc, n_resamples=preset["resamples"], seed=seed)
 
     curves = []
     for t in train_tasks:
