@@ -401,8 +401,7 @@ def render_report(
     seeds = meta["seeds"]
     learned = sorted({t["algo"] for t in meta["training_runs"]})
     doc.paragraph(
-        f"`wing-env benchmark{' --quick' if results['quick'] else ''} --name {results['name']}`"
-        f" on `{meta['env_id']}`, wing-env {meta['package_version']}: "
+        f"`{results['command']}` on `{meta['env_id']}`, wing-env {meta['package_version']}: "
         f"{len(stats)} scenarios, {results['episodes_per_scenario']} episodes each (episode "
         f"seeds {seeds['episodes'][0]}–{seeds['episodes'][-1]}, the same events for every "
         "controller); learned controllers: "
@@ -580,6 +579,24 @@ def run_benchmark(
         Where training runs go (default ``runs/<name>``); existing runs are resumed/reused.
     """
     from agents.sb3 import latest_checkpoint, load_hyperparameters
+
+    command = " ".join(
+        ["wing-env benchmark", *(["--quick"] if quick else []), f"--name {name}"]
+        + [
+            f"--{flag} {','.join(v) if isinstance(v, tuple) else v}"
+            for flag, v in (
+                ("scenarios", scenarios),
+                ("controllers", controllers),
+                ("episodes", episodes),
+                ("timesteps", timesteps),
+                ("train-seeds", train_seeds),
+                ("seed", seed or None),
+                ("backend", None if backend == "local" else backend),
+                ("workers", None if workers == 1 else workers),
+            )
+            if v is not None
+        ]
+    )
     from wing_env.config import WingConfig
     from wing_env.envs.scenario import scenario_names
     from wing_env.report.document import write_report_folder
@@ -727,6 +744,7 @@ def run_benchmark(
     }
     results = {
         "name": name,
+        "command": command,
         "quick": quick,
         "seed": seed,
         "episodes_per_scenario": episodes,
@@ -747,9 +765,7 @@ def run_benchmark(
         doc = render_report(results, folder, histories=histories)
         doc.heading("Reproduce")
         doc.paragraph(
-            f"`wing-env benchmark --name {name}{' --quick' if quick else ''}` "
-            f"(backend {backend}); the docs section: `wing-env report-docs "
-            "reports/<name>/results.json`."
+            f"`{command}`; the docs section: `wing-env report-docs reports/{name}/results.json`."
         )
         atomic_write_text(
             folder / "results.json", json.dumps(results, indent=1, default=float) + "\n"
