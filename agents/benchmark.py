@@ -522,12 +522,16 @@ def write_docs_results(
 
 
 # --------------------------------------------------------------------------- the run
-def _eval_freq(timesteps: int | None, hp: dict[str, Any]) -> int | None:
-    """Two evaluations per smoke run: at half and at the end of the first rollout or run."""
+def _eval_freq(timesteps: int | None, hp: dict[str, Any], evals: int) -> int | None:
+    """About ``evals`` callback evaluations per training run (None: the trainer's default).
+
+    An on-policy run collects at least one full rollout (n_steps x n_envs) even when asked
+    for fewer steps, so the frequency is a share of the larger of the two.
+    """
     if timesteps is None:
         return None
-    rollout = int(hp.get("n_steps", 0)) * int(hp["n_envs"])  # on-policy: a full rollout runs
-    return max(1, max(int(timesteps), rollout) // 2)
+    rollout = int(hp.get("n_steps", 0)) * int(hp["n_envs"])
+    return max(1, max(int(timesteps), rollout) // evals)
 
 
 def _resolve(requested, preset, available, what: str) -> tuple[list[str], list[str]]:
@@ -661,7 +665,7 @@ def run_benchmark(
             timesteps,
             str(runs_root / f"{algo}-{sc}-seed{ts}"),
             preset["eval_episodes"],
-            _eval_freq(timesteps, hps[algo]) if quick else None,
+            _eval_freq(timesteps, hps[algo], 2 if quick else 5),
             preset["n_envs"],
         )
         for algo in learned

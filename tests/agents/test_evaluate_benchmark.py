@@ -112,6 +112,11 @@ def test_results_schema_records_and_seeds(bench):
     ppo = [e for e in eps if e["controller"] == "ppo"]
     assert sorted({e["train_seed"] for e in ppo}) == [0, registry.TRAIN_SEED_STRIDE]
     assert len(ppo) == 2 * 2  # 2 training runs x 2 episodes, paired on the same episode seeds
+    assert data["command"] == (
+        "wing-env benchmark --quick --name t --scenarios gust --controllers "
+        + ",".join(CONTROLLERS)
+        + " --episodes 2 --timesteps 256"
+    )
     meta = data["metadata"]
     assert meta["package_version"] and meta["env_id"] == registry.ENV_ID
     sha = meta["config_sha256"]
