@@ -25,9 +25,9 @@ import numpy as np
 from threadpoolctl import threadpool_info, threadpool_limits
 
 import wing_env  # noqa: F401  (registers the env)
+from agents.registry import ENV_ID
 from wing_env.envs.bench import _env_timer
 
-ENV_ID = "wing_env/GustAlleviation-v0"
 SCENARIOS = ("gust", "boom", "turbulence", "mixed", "saturated", "mach-random")
 STEP_TARGET = 1.5
 RESET_TARGET = 10.0
