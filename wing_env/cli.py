@@ -498,9 +498,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate controllers on seeded episodes of a scenario."""
     from agents.evaluate import CONTROLLERS, evaluate
     from agents.executor import make_executor
+    from agents.registry import LEARNED
 
     names = _names(args.controller, "--controller", CONTROLLERS)
-    models = {n: args.model for n in names if n in ("ppo", "sac", "td3")}
+    models = {n: args.model for n in names if n in LEARNED}
     if models and args.model is None:
         raise UserError(
             f"--controller = {','.join(models)}: a learned controller needs --model "
@@ -552,7 +553,9 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     if args.scenarios is not None and scen is None:
         raise UserError(f"--scenarios = {args.scenarios!r}: expected at least one scenario")
     _check_scenarios(scen or ())
-    ctrl = tuple(_names(args.controllers, "--controllers", CONTROLLERS))
+    ctrl = None
+    if args.controllers is not None:
+        ctrl = tuple(_names(args.controllers, "--controllers", CONTROLLERS))
     path = run_benchmark(
         args.name or ("quick" if args.quick else "benchmark"),
         quick=args.quick,
@@ -560,6 +563,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         episodes=args.episodes,
         controllers=ctrl,
         timesteps=args.timesteps,
+        train_seeds=args.train_seeds,
         seed=args.seed,
         backend=args.backend,
         workers=args.workers,
@@ -579,6 +583,15 @@ def _bench_bytes(num_envs: int, n_steps: int) -> float:
     """
     per_env = 2 * 2 * 8 * (n_steps + 3) + 4096
     return float(2 * per_env * num_envs + 64 * 2**20)
+
+
+def cmd_report_docs(args: argparse.Namespace) -> int:
+    """Regenerate the results section of docs/benchmark.md from a results.json."""
+    from agents.benchmark import write_docs_results
+
+    path = write_docs_results(args.results, args.doc)
+    print(f"results section written to {path}")
+    return 0
 
 
 def cmd_bench_speed(args: argparse.Namespace) -> int:
@@ -642,6 +655,8 @@ def _add_trust_option(p: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
+    from agents.registry import ALGOS, CONTROLLERS
+
     parser = _Parser(
         prog="wing-env",
         description="Aeroelastic model of composite wings in supersonic flight (SI units).",
@@ -757,7 +772,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser("train", help="train an SB3 policy (PPO, SAC, TD3) on a scenario")
-    p.add_argument("--algo", choices=["ppo", "sac", "td3"], default="ppo", help="algorithm")
+    p.add_argument("--algo", choices=list(ALGOS), default="ppo", help="algorithm")
     p.add_argument("--scenario", default="gust", help="env scenario (configs/scenarios)")
     p.add_argument("--seed", type=_SEED, default=0, help=f"training seed (0 to {MAX_SEED})")
     p.add_argument(
@@ -789,7 +804,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--controller",
         default="lqr",
-        help="comma-separated: openloop, lqr, lqg, clairvoyant, ppo, sac, td3",
+        help="comma-separated: " + ", ".join(CONTROLLERS),
     )
     p.add_argument("--model", help="trained run folder for ppo/sac/td3")
     p.add_argument("--scenario", default="gust", help="env scenario")
@@ -807,14 +822,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("benchmark", help="controllers x scenarios x seeds -> report")
-    p.add_argument("--quick", action="store_true", help="3 scenarios, 8 seeds, short PPO (<5 min)")
+    p.add_argument(
+        "--quick", action="store_true", help="smoke run: 6 episodes, 2 short PPO runs (~1 min)"
+    )
     p.add_argument("--name", type=_name, help="report name (reports/<name>/)")
     p.add_argument("--out", default="reports", help="parent folder of the report")
     p.add_argument("--scenarios", help="comma-separated scenarios (default: preset)")
     p.add_argument(
         "--controllers",
-        default="openloop,lqr,lqg,clairvoyant,ppo",
-        help="comma-separated controllers",
+        help="comma-separated controllers (default: the preset's; allowed "
+        + ", ".join(CONTROLLERS)
+        + ")",
     )
     p.add_argument(
         "--episodes",
@@ -827,10 +845,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="training steps per policy (default: preset)",
     )
     p.add_argument("--seed", type=_SEED, default=0, help=f"first seed (0 to {MAX_SEED})")
+    p.add_argument(
+        "--train-seeds",
+        type=_number("int", 1, 1000),
+        help="training runs per learned controller (default: preset)",
+    )
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="executor")
     p.add_argument("--workers", type=_number("int", 1, 1024), default=1, help="worker processes")
     _add_overwrite_option(p)
     p.set_defaults(func=cmd_benchmark)
+
+    p = sub.add_parser(
+        "report-docs", help="regenerate the results section of docs/benchmark.md from results.json"
+    )
+    p.add_argument("results", help="a benchmark's results.json")
+    p.add_argument("--doc", default="docs/benchmark.md", help="Markdown file to update")
+    p.set_defaults(func=cmd_report_docs)
     return parser
 
 
