@@ -27,6 +27,7 @@ import numpy as np
 from agents.base import Controller
 from agents.envs import make_env
 from agents.registry import CONTROLLERS, get, make_controller
+from wing_env.config import ConfigError
 
 __all__ = [
     "CONTROLLERS",
