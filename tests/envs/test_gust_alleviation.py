@@ -15,6 +15,8 @@ from wing_env.envs.scenario import scenario_names
 from wing_env.model.response import gust_history, n_wave_limits, simulate, steady_gust_state
 
 ENV_ID = "wing_env/GustAlleviation-v0"
+# gymnasium warns when an outdated version is made, so the warning-free checks use the newest id.
+LATEST_ID = "wing_env/GustAlleviation-v1"
 SCENARIOS = ("gust", "boom", "turbulence", "mixed", "saturated", "mach-random")
 
 
@@ -51,10 +53,10 @@ def test_shipped_scenarios():
 def test_env_checkers_pass_without_warnings(scenario, obs_mode):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        env = gym.make(ENV_ID, scenario=scenario, obs_mode=obs_mode)
+        env = gym.make(LATEST_ID, scenario=scenario, obs_mode=obs_mode)
         check_env(env.unwrapped)
         sb3_check_env(env.unwrapped)
-        env = gym.make(ENV_ID, scenario=scenario, obs_mode=obs_mode, render_mode="rgb_array")
+        env = gym.make(LATEST_ID, scenario=scenario, obs_mode=obs_mode, render_mode="rgb_array")
         check_env(env.unwrapped)
         env.close()
     assert [str(w.message) for w in caught] == []

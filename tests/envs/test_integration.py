@@ -7,6 +7,8 @@ import pytest
 import wing_env  # noqa: F401
 
 ENV_ID = "wing_env/GustAlleviation-v0"
+# gymnasium warns when an outdated version is made, so the warning-free checks use the newest id.
+LATEST_ID = "wing_env/GustAlleviation-v1"
 
 
 def test_gymnasium_vector_env_autoresets():
@@ -44,7 +46,7 @@ def test_sb3_ppo_trains_without_warnings(obs_mode):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         venv = make_vec_env(
-            ENV_ID, n_envs=2, seed=0, env_kwargs={"scenario": "gust", "obs_mode": obs_mode}
+            LATEST_ID, n_envs=2, seed=0, env_kwargs={"scenario": "gust", "obs_mode": obs_mode}
         )
         model = PPO(
             "MlpPolicy", venv, n_steps=256, batch_size=128, n_epochs=1, seed=0, device="cpu"
