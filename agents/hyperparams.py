@@ -1,7 +1,7 @@
 """Validation of the agents' hyperparameter YAML (rl-zoo3 format), on the one config core.
 
 A file ``configs/agents/<algo>.yaml`` holds one block per env id; the block of
-``wing_env/GustAlleviation-v0`` is read with the strict YAML reader of
+``wing_env/GustAlleviation-v1`` is read with the strict YAML reader of
 :mod:`wing_env.config_core` (duplicate keys, aliases and deep nesting are errors) and validated
 by the algorithm's block class below: unknown keys are errors that list the allowed ones,
 numbers are strict (``true`` is not a count, ``"2.5"`` is not a number, ``.inf`` is rejected),
@@ -21,6 +21,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, field_validator
 
+from wing_env import ENV_ID
 from wing_env.config_core import (
     Block,
     ConfigError,
@@ -41,7 +42,6 @@ __all__ = [
     "parse_policy_kwargs",
 ]
 
-ENV_ID = "wing_env/GustAlleviation-v0"
 
 #: Largest ``policy_kwargs`` string parsed [characters].
 MAX_POLICY_KWARGS_LENGTH = 2000

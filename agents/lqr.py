@@ -71,7 +71,7 @@ class LQR:
     Parameters
     ----------
     env : gymnasium.Env
-        A ``wing_env/GustAlleviation-v0`` env (wrapped or not).
+        A ``wing_env/GustAlleviation-v1`` env (wrapped or not).
     """
 
     name = "lqr"
@@ -199,7 +199,7 @@ class LQRFixed(LQR):
     Parameters
     ----------
     env : gymnasium.Env
-        A ``wing_env/GustAlleviation-v0`` env (wrapped or not).
+        A ``wing_env/GustAlleviation-v1`` env (wrapped or not).
     mach : float, optional
         Design Mach number [-] (the nearest grid value is used); None: ``flight.mach_normal``.
     """

@@ -202,7 +202,7 @@ class MPC:
     Parameters
     ----------
     env : gymnasium.Env
-        A ``wing_env/GustAlleviation-v0`` env (wrapped or not).
+        A ``wing_env/GustAlleviation-v1`` env (wrapped or not).
     horizon : int
         Prediction horizon H [steps], >= 1.
     tol : float

@@ -107,7 +107,7 @@ def test_response_csv_and_plot(tmp_path, capsys):
         (["flutter", "--mach-min", "0.5"], "--mach-min"),
         (["train", "--scenario", "nope", "--timesteps", "10"], "scenario"),
         (["train", "--timesteps", "0"], "--timesteps"),
-        (["evaluate", "--controller", "mpc"], "controller"),
+        (["evaluate", "--controller", "nope"], "controller"),
         (["evaluate", "--controller", "ppo"], "--model"),
         (["evaluate", "--episodes", "0"], "episodes"),
         (["benchmark", "--scenarios", "nope", "--episodes", "1"], "scenario"),
@@ -132,7 +132,7 @@ def test_console_script_exit_code():
 
 # --------------------------------------------------------------------------- issue 14, section 3
 
-AGENT = "wing_env/GustAlleviation-v0:\n"
+AGENT = "wing_env/GustAlleviation-v1:\n"
 FILES = {
     "deep.yaml": "wing: " + "[" * 1000 + "]" * 1000 + "\n",
     "dup.yaml": "wing:\n  chord: 0.7\n  chord: 0.8\n",
@@ -182,7 +182,7 @@ BAD_COMMAND_LINES = [
     ),
     ("flutter --set material.rho=1e-300 --points 2", "structure.n_modes = 5: the section"),
     # memory estimated before allocating
-    ("response --event gust --duration-tau 2e7", "4e+08 samples"),
+    ("response --event gust --duration-tau 2e7", "duration_tau = 2e+07: 400000001 samples"),
     ("response --event boom --set boom.tau_p=1e-9", "boom.tau_p = 1e-09"),
     ("bench-speed --num-envs 10000000", "--num-envs = 10000000: the benchmark needs about"),
     ("bench-speed --num-envs 0", "argument --num-envs"),
@@ -197,16 +197,15 @@ BAD_COMMAND_LINES = [
     ("train --timesteps 1e5", "argument --timesteps: '1e5'"),
     ("evaluate --workers 0", "argument --workers"),
     # output files
-    ("response --event gust --csv adir", "argument --csv: 'adir': is a folder"),
-    ("response --event gust --csv afile/x.csv", "argument --csv: 'afile/x.csv'"),
-    ("response --event gust --plot no/x.png", "its folder 'no' cannot be used"),
+    ("response --event gust --csv adir", "argument --csv: adir: is a directory"),
+    ("response --event gust --csv afile/x.csv", "argument --csv: afile/x.csv"),
     ("response --event gust --plot x.xyz", "unknown plot format '.xyz'"),
-    ("flutter --plot adir", "argument --plot: 'adir': is a folder"),
+    ("flutter --plot adir", "argument --plot: adir: is a directory"),
     # names
     ("benchmark --name ../x", "argument --name: '../x'"),
     ("benchmark --name " + "a" * 80, "argument --name"),
     ("train --scenario " + "s" * 300 + " --timesteps 10", "scenario = "),
-    ("benchmark --controllers lqr,mpc --episodes 1", "--controllers = 'lqr,mpc': unknown 'mpc'"),
+    ("benchmark --controllers lqr,nope --episodes 1", "--controllers = 'lqr,nope': unknown 'nope'"),
     ("evaluate --controller lqr,ppo --model adir", "--model = 'adir': expected a trained run"),
     ("evaluate --controller ppo --model missing", "--model = 'missing'"),
     ("train --out afile --timesteps 10", "argument --out: 'afile': 'afile' is not a folder"),
@@ -268,10 +267,14 @@ def test_help_exits_0(capsys):
     assert "--mach-max" in capsys.readouterr().out
 
 
-def test_existing_regular_output_file_is_replaced(tmp_path, capsys):
+def test_existing_regular_output_file_is_replaced_only_with_overwrite(tmp_path, capsys):
     csv = tmp_path / "r.csv"
     csv.write_text("old\n")
-    assert main(["response", "--event", "gust", "--duration-tau", "2", "--csv", str(csv)]) == 0
+    argv = ["response", "--event", "gust", "--duration-tau", "2", "--csv", str(csv)]
+    assert main(argv) == 2
+    assert "--overwrite" in capsys.readouterr().err
+    assert csv.read_text() == "old\n"
+    assert main([*argv, "--overwrite"]) == 0
     assert csv.read_text().startswith("tau,")
 
 

@@ -51,9 +51,3 @@ gymnasium.register(
     max_episode_steps=500,
     kwargs={"penalty_mode": "remaining"},
 )
-gymnasium.register(
-    id="wing_env/GustAlleviation-v1",
-    entry_point="wing_env.envs.gust_alleviation:GustAlleviationEnv",
-    vector_entry_point="wing_env.envs.vector:GustAlleviationVectorEnv",
-    max_episode_steps=500,  # the default 0.5 s episode at dt = 1 ms
-)

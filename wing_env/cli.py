@@ -126,28 +126,10 @@ def _output_file(option: str, plot: bool = False) -> Callable[[str], Path]:
         if not text or "\0" in text or len(text) > 4096:
             raise argparse.ArgumentTypeError(f"{shown}: expected a file path")
         path = Path(text)
-        try:
-            st = path.lstat()
-        except FileNotFoundError:
-            st = None
-        except OSError as exc:
-            raise argparse.ArgumentTypeError(f"{shown}: cannot use ({exc.strerror})") from None
-        if st is not None and not stat.S_ISREG(st.st_mode):
-            what = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
-            if stat.S_ISLNK(st.st_mode):
-                what = "a symbolic link"
-            raise argparse.ArgumentTypeError(f"{shown}: is {what}; expected a file path")
-        parent = path.parent
-        try:
-            pst = parent.stat()
-        except OSError as exc:
-            raise argparse.ArgumentTypeError(
-                f"{shown}: its folder {short_repr(str(parent), 80)} cannot be used ({exc.strerror})"
-            ) from None
-        if not stat.S_ISDIR(pst.st_mode):
-            raise argparse.ArgumentTypeError(f"{shown}: {str(parent)!r} is not a folder")
-        if not os.access(parent, os.W_OK | os.X_OK):
-            raise argparse.ArgumentTypeError(f"{shown}: folder {str(parent)!r} is not writable")
+        try:  # not a folder, special file or symlink; a writable folder (probed)
+            check_output_file(path, overwrite=True, option=option)
+        except ConfigError as exc:
+            raise argparse.ArgumentTypeError(str(exc).split(" = ", 1)[-1]) from None
         if plot and path.suffix:
             from matplotlib.backend_bases import FigureCanvasBase
 

@@ -361,6 +361,16 @@ def event_response(
     if duration_tau is None:
         window = response_window(eigs, last_event, dt_tau, n)
         duration_tau = window["duration_tau"]
+        t_c = window["slowest_time_constant_tau"]
+        if window["capped"] and t_c is not None:
+            need = last_event + SETTLE_TIME_CONSTANTS * t_c
+            step = f" (the step follows boom.tau_p = {tau_p:g})" if event == "boom" else ""
+            raise ConfigError(
+                f"dt_tau = {dt_tau:g}{step}: the default window (the last event plus "
+                f"{SETTLE_TIME_CONSTANTS:g} slowest time constants, {need:.4g} tau) needs "
+                f"{_response_bytes(int(need / dt_tau) + 1, n) / 2**20:.0f} MiB; allowed <= "
+                f"{RESPONSE_MEMORY_LIMIT // 2**20} MiB (raise the step or give --duration-tau)"
+            )
     else:
         window = {
             "duration_tau": float(duration_tau),

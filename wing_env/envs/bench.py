@@ -36,6 +36,7 @@ import gymnasium as gym
 import numpy as np
 from threadpoolctl import threadpool_info, threadpool_limits
 
+from wing_env import ENV_ID
 from wing_env.config import ConfigError, WingConfig
 from wing_env.envs.vector import GustAlleviationVectorEnv
 
@@ -43,7 +44,7 @@ __all__ = ["format_speed_report", "run_speed_benchmark"]
 
 log = logging.getLogger(__name__)
 
-ENV_ID = "wing_env/GustAlleviation-v1"
+
 SYNC_COPIES = 16
 TABLE4 = ([45, 75], [5, 6, 7], ["WR+TS", "WR+NTS", "FW+TS"])
 #: (name, physical_info, scenario overrides) of the vector-env workloads.
