@@ -35,6 +35,7 @@ import numpy as np
 from agents import registry
 from agents.evaluate import EpisodeTask, aggregate, bootstrap_ci, run_task
 from agents.executor import LocalExecutor, make_executor
+from wing_env.config_core import ConfigError
 
 __all__ = [
     "FULL",
@@ -629,14 +630,14 @@ def run_benchmark(
         controllers, preset["controllers"], registry.is_available, "controller"
     )
     names = list(dict.fromkeys(["openloop", *ctrl, "clairvoyant"]))
-    episodes = int(episodes or preset["episodes"])
-    n_train = int(train_seeds or preset["train_seeds"])
+    episodes = int(preset["episodes"] if episodes is None else episodes)
+    n_train = int(preset["train_seeds"] if train_seeds is None else train_seeds)
     if episodes < 1:
-        raise ValueError(f"episodes = {episodes}: must be >= 1")
+        raise ConfigError(f"episodes = {episodes}: must be >= 1")
     if n_train < 1:
-        raise ValueError(f"train_seeds = {n_train}: must be >= 1")
+        raise ConfigError(f"train_seeds = {n_train}: must be >= 1")
     if not 0 <= seed < registry.TRAIN_SEED_STRIDE:
-        raise ValueError(f"seed = {seed}: must be in [0, {registry.TRAIN_SEED_STRIDE})")
+        raise ConfigError(f"seed = {seed}: must be in [0, {registry.TRAIN_SEED_STRIDE})")
     if timesteps is None:
         timesteps = preset["timesteps"]
     cfgs = {sc: _scenario_config(sc) for sc in scenarios}

@@ -36,6 +36,7 @@ from agents.sb3_artefacts import (
     save_vecnormalize,
     start_run_folder,
 )
+from wing_env.config_core import ConfigError
 from wing_env.report.io import ArtefactError
 
 __all__ = ["ALGOS", "SB3Policy", "load_hyperparameters", "train"]
@@ -158,9 +159,11 @@ def train(
     total = int(timesteps if timesteps is not None else hp.pop("n_timesteps"))
     hp.pop("n_timesteps", None)
     if total < 1:
-        raise ValueError(f"timesteps = {total}: must be >= 1")
-    n_envs = int(n_envs or hp.pop("n_envs"))
+        raise ConfigError(f"timesteps = {total}: must be >= 1")
+    n_envs = int(hp.pop("n_envs") if n_envs is None else n_envs)
     hp.pop("n_envs", None)
+    if n_envs < 1:
+        raise ConfigError(f"n_envs = {n_envs}: must be >= 1")
     policy = hp.pop("policy", "MlpPolicy")
     normalize = bool(hp.pop("normalize", True))
     noise_type = hp.pop("noise_type", None)

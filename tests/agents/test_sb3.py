@@ -72,7 +72,8 @@ def test_agent_configs_are_valid_rl_zoo3_blocks(algo):
 
     import yaml
 
-    from agents.sb3 import ENV_ID, _algo_class
+    from agents.registry import ENV_ID
+    from agents.sb3 import _algo_class
     from wing_env.resources import config_text
 
     data = yaml.safe_load(config_text("agents", algo))

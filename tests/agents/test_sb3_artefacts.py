@@ -15,7 +15,7 @@ from agents.sb3_artefacts import load_vecnormalize_stats, save_vecnormalize
 from wing_env.cli import main
 from wing_env.report.io import MARKER, ArtefactError
 
-TINY = """wing_env/GustAlleviation-v0:
+TINY = """wing_env/GustAlleviation-v1:
   n_envs: 1
   n_timesteps: 128
   policy: MlpPolicy
