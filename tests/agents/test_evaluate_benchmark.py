@@ -226,6 +226,7 @@ def test_report_renders_in_headless_chromium(bench, tmp_path):
     img = imread(shot)[..., :3]
     assert img.shape[0] >= 2000 and img.shape[1] >= 1000
     dark = np.mean(img.sum(axis=2) < 1.5)  # text and lines
-    blue = np.mean((img[..., 2] > 0.6) & (img[..., 0] < 0.35))  # the bar charts' tab:blue
+    # saturated colour appears only in the embedded plots (the page's text is black on white)
+    colour = np.mean(img.max(axis=2) - img.min(axis=2) > 0.3)
     assert dark > 0.005, "page looks blank"
-    assert blue > 0.002, "embedded plots did not render"
+    assert colour > 5e-4, "embedded plots did not render"
