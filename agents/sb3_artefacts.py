@@ -72,16 +72,22 @@ def _no_constants(name: str):
     raise ValueError(f"non-finite number {name}")
 
 
+def _regular_file(path: Path, where: str, *, follow: bool, hint: str = "") -> os.stat_result:
+    """``stat`` (``lstat`` unless ``follow``) of a regular file, or a one-line ArtefactError."""
+    try:
+        st = os.stat(path) if follow else os.lstat(path)
+    except FileNotFoundError:
+        raise ArtefactError(f"{where}: not found{hint}") from None
+    except OSError as exc:
+        raise ArtefactError(f"{where}: cannot read ({exc.strerror})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ArtefactError(f"{where}: not a regular file")
+    return st
+
+
 def _read_json(path: Path, what: str) -> Any:
     """A JSON file (regular file, bounded size, finite numbers) or a one-line error."""
-    try:
-        st = os.lstat(path)
-    except FileNotFoundError:
-        raise ArtefactError(f"{what} {path}: not found") from None
-    except OSError as exc:
-        raise ArtefactError(f"{what} {path}: cannot read ({exc.strerror})") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise ArtefactError(f"{what} {path}: not a regular file")
+    st = _regular_file(path, f"{what} {path}", follow=False)
     if st.st_size > _MAX_JSON:
         raise ArtefactError(f"{what} {path}: {st.st_size} bytes, more than {_MAX_JSON}")
     try:
@@ -347,14 +353,7 @@ def read_model_data(path: Path) -> dict[str, Any]:
     import torch
 
     where = f"model file {path}"
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        raise ArtefactError(f"{where}: not found (train one with wing-env train)") from None
-    except OSError as exc:
-        raise ArtefactError(f"{where}: cannot read ({exc.strerror})") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise ArtefactError(f"{where}: not a regular file")
+    _regular_file(path, where, follow=True, hint=" (train one with wing-env train)")
     try:
         with zipfile.ZipFile(path) as zf:
             infos = zf.infolist()
