@@ -33,17 +33,20 @@ from typing import Any
 import numpy as np
 
 from agents import registry
-from agents.evaluate import EpisodeTask, aggregate, bootstrap_ci, run_task
+from agents.evaluate import aggregate, bootstrap_ci
 from agents.executor import LocalExecutor, make_executor
 from wing_env.config_core import ConfigError
 
 __all__ = [
     "FULL",
     "MIN_CLAIM_EPISODES",
+    "PRESETS",
     "QUICK",
+    "STANDARD",
     "TrainTask",
     "claims",
     "render_report",
+    "rl_targets",
     "run_benchmark",
     "summarize",
     "write_docs_results",
@@ -89,8 +92,40 @@ FULL = {
     "eval_episodes": 5,
     "resamples": 2000,
 }
+#: ``wing-env benchmark --name standard``: the published benchmark (``results/standard/``).
+#: Every learned controller is trained from 5 seeds with the tuned configs/agents/*.yaml
+#: (their n_timesteps and n_envs); the whole run fits 60 minutes on 2 cores (docs/benchmark.md).
+STANDARD = {
+    "scenarios": ("gust", "mach-random", "servo", "flutter", "saturated"),
+    "controllers": (
+        "openloop",
+        "lqr",
+        "lqr-fixed",
+        "lqg",
+        "mpc",
+        "mpc-lqg",
+        "clairvoyant",
+        "ppo",
+        "sac",
+        "td3",
+    ),
+    "episodes": 30,
+    "timesteps": None,  # each agent config's n_timesteps (the tuned budget)
+    "n_envs": None,
+    "train_seeds": 5,
+    "eval_episodes": 3,
+    "resamples": 2000,
+    "workers": None,  # one process per core
+}
+#: Relative evaluation cost of one episode chunk (only the ETA uses it).
+_EVAL_COST = {"clairvoyant": 5.0, "mpc": 3.0, "mpc-lqg": 3.0}
+#: Presets selected by ``--name`` (otherwise :data:`FULL`; ``--quick``: :data:`QUICK`).
+PRESETS = {"standard": STANDARD}
+#: Rough training cost [s per env step on one core] of each algorithm: only the ETA uses it.
+TRAIN_COST_S_PER_STEP = {"ppo": 1 / 1500, "sac": 1 / 350, "td3": 1 / 500}
 MIN_CLAIM_EPISODES = 10  # fewer episodes: the bootstrap CI is not trusted to carry a claim
-REFERENCES = ("lqr", "mpc")  # paired differences and P(improvement) are against these
+#: Paired differences and P(improvement) are against these (lqr-fixed only where it runs).
+REFERENCES = ("lqr", "lqg", "lqr-fixed", "mpc")
 PLOT_METRICS = (
     ("return", "return [-]"),
     ("peak_tip_deflection_m", "peak tip deflection [m]"),
@@ -105,37 +140,143 @@ _MARK_END = "<!-- benchmark-results:end -->"
 
 @dataclass(frozen=True)
 class TrainTask:
-    """Train one SB3 policy (an independent task)."""
+    """Train one SB3 policy (an independent task) and export its deterministic policy.
+
+    ``timesteps`` is the resolved budget [env steps]. The exported policy
+    (:mod:`agents.policy_export`) goes to ``<out>/policy``; the benchmark evaluates that file,
+    so ``wing-env evaluate`` on the published copy reproduces the benchmark's records.
+    """
 
     algo: str
     scenario: str
     seed: int
-    timesteps: int | None
+    timesteps: int
     out: str
     eval_episodes: int = 5
     eval_freq: int | None = None
     n_envs: int | None = None
 
 
+def _run_complete(out: Path, timesteps: int) -> bool:
+    """True when a run folder holds a finished run of ``timesteps`` and its exported policy."""
+    from agents.sb3 import latest_checkpoint
+
+    try:
+        settings = json.loads((out / "run.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    last = latest_checkpoint(out)
+    return (
+        isinstance(settings, dict)
+        and settings.get("timesteps") == timesteps
+        and (out / "model.zip").is_file()
+        and (out / "policy" / "policy.json").is_file()
+        and last is not None
+        and last[0] >= timesteps
+    )
+
+
 def run_train_task(task: TrainTask) -> str:
-    """Execute a training task in this process (one torch thread)."""
+    """Execute a training task in this process (one torch thread); returns the policy folder.
+
+    A finished run is reused as it is. An unfinished one (a benchmark killed mid-training) is
+    trained again from its first step rather than resumed from a checkpoint, so a resumed
+    benchmark gives the same final results as an uninterrupted one (training is seeded and
+    single-threaded, hence deterministic on one machine).
+    """
     import torch
 
+    from agents.policy_export import export_policy
     from agents.sb3 import train
 
-    torch.set_num_threads(1)
-    train(
-        task.algo,
-        task.scenario,
-        task.seed,
-        task.timesteps,
-        task.out,
-        eval_episodes=task.eval_episodes,
-        eval_freq=task.eval_freq,
-        n_envs=task.n_envs,
-        progress_bar=False,
-    )
-    return task.out
+    out = Path(task.out)
+    if not _run_complete(out, task.timesteps):
+        torch.set_num_threads(1)
+        train(
+            task.algo,
+            task.scenario,
+            task.seed,
+            task.timesteps,
+            out,
+            eval_episodes=task.eval_episodes,
+            eval_freq=task.eval_freq,
+            n_envs=task.n_envs,
+            progress_bar=False,
+            restart=out.exists(),
+        )
+        export_policy(out, out / "policy")
+    return str(out / "policy")
+
+
+@dataclass(frozen=True)
+class EpisodeChunk:
+    """One controller (one training run) on a list of seeded episodes of a scenario.
+
+    The learned policy is loaded once; model-based controllers are built afresh for every
+    episode, exactly as :func:`agents.evaluate.run_task` does, so records equal those of
+    ``wing-env evaluate`` on the same seeds. With ``cache`` the records are kept in that JSON
+    file (keyed by ``key``), so a killed benchmark does not evaluate them again.
+    """
+
+    scenario: str
+    controller: str
+    seeds: tuple[int, ...]
+    model: str | None = None
+    train_seed: int | None = None
+    keep_first_history: bool = False
+    cache: str | None = None
+    key: str = ""
+
+
+_HISTORY_KEYS = ("time", "tip_deflection", "tip_twist", "control_moment")
+
+
+def run_chunk(chunk: EpisodeChunk) -> list[dict[str, Any]]:
+    """Execute a chunk in this process; its per-episode records in seed order."""
+    from agents.envs import make_env
+    from agents.evaluate import run_episode
+    from agents.registry import make_controller
+    from wing_env.report.io import atomic_write_text
+
+    if chunk.cache is not None:
+        try:
+            data = json.loads(Path(chunk.cache).read_text(encoding="utf-8"))
+            if isinstance(data, dict) and data.get("key") == chunk.key:
+                return data["records"]
+        except (OSError, ValueError, KeyError):
+            pass
+    learned = registry.get(chunk.controller).learned
+    ctrl = None
+    records = []
+    for i, seed in enumerate(chunk.seeds):
+        env = make_env(chunk.scenario)
+        try:
+            if ctrl is None or not learned:
+                ctrl = make_controller(chunk.controller, env, chunk.model)
+            out = run_episode(env, ctrl, seed)
+        finally:
+            env.close()
+        if not (chunk.keep_first_history and i == 0):
+            for k in _HISTORY_KEYS:
+                out.pop(k)
+        else:
+            out.update({k: np.asarray(out[k], dtype=float).tolist() for k in _HISTORY_KEYS})
+        head = {
+            "scenario": chunk.scenario,
+            "controller": chunk.controller,
+            "train_seed": chunk.train_seed,
+            "episode_seed": out.pop("episode_seed"),
+        }
+        records.append({**head, **out})
+    if chunk.cache is not None:
+        atomic_write_text(
+            chunk.cache, json.dumps({"key": chunk.key, "records": records}, default=float)
+        )
+    return records
+
+
+def _file_sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 # --------------------------------------------------------------------------- metadata
@@ -361,6 +502,54 @@ def claims(summary: dict[str, Any]) -> dict[str, list[str]]:
     return {"hold": hold, "open": open_}
 
 
+def rl_targets(statistics: dict[str, Any]) -> list[dict[str, Any]]:
+    """The RL baselines' targets, judged on the IQM efficacy's 95 % CI (JSON-ready rows).
+
+    Per scenario the *best SB3 policy* is the learned controller with the highest IQM efficacy
+    (over its training runs x episodes). A target is ``met`` only when the lower end of that
+    CI clears the threshold, so a met target is a claim the CI carries:
+
+    - ``gust``: IQM efficacy >= LQG's IQM efficacy;
+    - ``mach-random``: IQM efficacy >= ``lqr-fixed``'s IQM efficacy + 0.1;
+    - every scenario: IQM efficacy above the open loop's (0 by definition).
+
+    Each row: ``scenario, target, controller, threshold, estimate, ci_low, ci_high, met``.
+    """
+    rows = []
+    for sc, st in statistics.items():
+        per = st["controllers"]
+        learned = [
+            c for c, e in per.items() if e["kind"] == "learned" and e["efficacy_iqm"] is not None
+        ]
+        if not learned:
+            continue
+        best = max(learned, key=lambda c: per[c]["efficacy_iqm"]["estimate"])
+        iv = per[best]["efficacy_iqm"]
+
+        def row(
+            target: str, threshold: float, strict: bool = False, sc=sc, best=best, iv=iv
+        ) -> dict[str, Any]:
+            ok = iv["ci_low"] > threshold if strict else iv["ci_low"] >= threshold
+            return {
+                "scenario": sc,
+                "target": target,
+                "controller": best,
+                "threshold": threshold,
+                "estimate": iv["estimate"],
+                "ci_low": iv["ci_low"],
+                "ci_high": iv["ci_high"],
+                "met": bool(ok and np.isfinite(threshold)),
+            }
+
+        ref = {c: (per[c]["efficacy_iqm"] or {}).get("estimate") for c in per}
+        if sc == "gust" and ref.get("lqg") is not None:
+            rows.append(row("best SB3 policy >= LQG efficacy", float(ref["lqg"])))
+        if sc == "mach-random" and ref.get("lqr-fixed") is not None:
+            rows.append(row("best SB3 policy >= lqr-fixed + 0.1", float(ref["lqr-fixed"]) + 0.1))
+        rows.append(row("best SB3 policy above open loop (CI > 0)", 0.0, strict=True))
+    return rows
+
+
 # --------------------------------------------------------------------------- report
 def render_report(
     results: dict[str, Any],
@@ -427,6 +616,29 @@ def render_report(
                 + [f"scenario `{s}`" for s in meta.get("unavailable_scenarios", [])]
             )
             + "."
+        )
+    targets = rl_targets(stats)
+    if targets:
+        doc.heading("Learned controllers against their targets", level)
+        doc.paragraph(
+            "The best SB3 policy per scenario (highest IQM efficacy over training seeds x "
+            "episodes). A target is met only when the lower end of the 95 % CI clears it."
+        )
+        doc.table(
+            ["scenario", "target", "best policy", "threshold", "IQM efficacy [95 % CI]", "met"],
+            [
+                [
+                    f"`{t['scenario']}`",
+                    t["target"],
+                    f"`{t['controller']}`",
+                    _fmt(t["threshold"]),
+                    _fmt_iv(
+                        {"estimate": t["estimate"], "ci_low": t["ci_low"], "ci_high": t["ci_high"]}
+                    ),
+                    "yes" if t["met"] else "**missed**",
+                ]
+                for t in targets
+            ],
         )
     for sc, st in stats.items():
         names = list(st["controllers"])
@@ -556,7 +768,7 @@ def run_benchmark(
     train_seeds: int | None = None,
     seed: int = 0,
     backend: str = "local",
-    workers: int | None = 1,
+    workers: int | None = None,
     out_root: str | Path = "reports",
     runs_root: str | Path | None = None,
     overwrite: bool = False,
@@ -578,7 +790,8 @@ def run_benchmark(
         Offset of every seed: episode i is ``EPISODE_SEEDS.start + seed + i``, training run j
         ``TRAIN_SEED_STRIDE * j + seed`` (:mod:`agents.registry`).
     backend, workers : str, int
-        Executor (``local`` processes or ``ray``) and its size.
+        Executor (``local`` processes or ``ray``) and its size (default: the preset's;
+        ``--name standard`` uses one process per core, the others one).
     out_root : str or Path
         Parent of the report folder.
     runs_root : str or Path, optional
@@ -591,7 +804,7 @@ def run_benchmark(
     Every output (the report folder, each training run folder) is checked before any work
     starts; ``name`` must be one plain path component.
     """
-    from agents.sb3 import latest_checkpoint, load_hyperparameters
+    from agents.sb3 import load_hyperparameters
 
     command = " ".join(
         ["wing-env benchmark", *(["--quick"] if quick else []), f"--name {name}"]
@@ -605,7 +818,7 @@ def run_benchmark(
                 ("train-seeds", train_seeds),
                 ("seed", seed or None),
                 ("backend", None if backend == "local" else backend),
-                ("workers", None if workers == 1 else workers),
+                ("workers", workers),
             )
             if v is not None
         ]
@@ -618,7 +831,7 @@ def run_benchmark(
 
     check_name(name, "--name")
     target = prepare_output_folder(Path(out_root) / name, overwrite=overwrite, option="--name")
-    preset = QUICK if quick else FULL
+    preset = QUICK if quick else PRESETS.get(name, FULL)
     shipped = set(scenario_names())
     scenarios, missing_sc = _resolve(
         scenarios, preset["scenarios"], shipped.__contains__, "scenario"
@@ -667,17 +880,20 @@ def run_benchmark(
                 f"n_envs = {hps[a]['n_envs']}: must be <= {registry.TRAIN_SEED_STRIDE}"
             )
 
+    if workers is None:
+        workers = preset.get("workers", 1)
     executor = make_executor(backend, workers) if backend != "local" else LocalExecutor(workers)
     runs_root = Path(runs_root or Path("runs") / name)
+    budget = {a: int(hps[a]["n_timesteps"] if timesteps is None else timesteps) for a in learned}
     train_tasks = [
         TrainTask(
             algo,
             sc,
             ts,
-            timesteps,
+            budget[algo],
             str(runs_root / f"{algo}-{sc}-seed{ts}"),
             preset["eval_episodes"],
-            _eval_freq(timesteps, hps[algo], 2 if quick else 5),
+            _eval_freq(budget[algo], hps[algo], 2 if quick else 5),
             preset["n_envs"],
         )
         for algo in learned
@@ -686,30 +902,65 @@ def run_benchmark(
     ]
     for t in train_tasks:
         prepare_run_folder(t.out, option="runs folder")
-    resumed = {t.out: latest_checkpoint(Path(t.out)) is not None for t in train_tasks}
-    log.info("training %d policies", len(train_tasks))
-    executor.map(run_train_task, train_tasks)
-    runs = {(t.algo, t.scenario, t.seed): t.out for t in train_tasks}
+    complete = {t.out: _run_complete(Path(t.out), t.timesteps) for t in train_tasks}
+    restarted = {t.out: not complete[t.out] and Path(t.out).exists() for t in train_tasks}
+    log.info("training %d policies (%d already done)", len(train_tasks), sum(complete.values()))
+    policies = executor.map(
+        run_train_task,
+        train_tasks,
+        progress="training" if train_tasks else None,
+        weights=[
+            0.0 if complete[t.out] else t.timesteps * TRAIN_COST_S_PER_STEP[t.algo]
+            for t in train_tasks
+        ],
+    )
+    runs = {(t.algo, t.scenario, t.seed): p for t, p in zip(train_tasks, policies)}
 
-    def tasks_for(sc: str, c: str, seeds, keep: bool = False) -> list[EpisodeTask]:
-        if registry.get(c).learned:
-            return [
-                EpisodeTask(sc, c, s, runs[(c, sc, ts)], ts, keep_history=keep)
-                for ts in tr_seeds
-                for s in seeds
-            ]
-        return [EpisodeTask(sc, c, s, keep_history=keep) for s in seeds]
+    cache_dir = runs_root / "episodes"
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    version = _versions()["wing-env"]
+
+    def chunk(sc: str, c: str, ts: int | None, keep: bool) -> EpisodeChunk:
+        model = runs[(c, sc, ts)] if ts is not None else None
+        ident = {
+            "scenario": config_hash(cfgs[sc].model_dump(mode="json")),
+            "controller": c,
+            "seeds": ep_seeds,
+            "keep": keep,
+            "version": version,
+            "policy": _file_sha256(Path(model) / "policy.npz") if model else None,
+        }
+        tag = "model-based" if ts is None else f"seed{ts}"
+        return EpisodeChunk(
+            sc,
+            c,
+            tuple(ep_seeds),
+            model,
+            ts,
+            keep,
+            str(cache_dir / f"{sc}-{c}-{tag}.json"),
+            config_hash(ident),
+        )
 
     # the first episode of each controller (first training run) keeps its time histories
-    tasks = [
-        t
+    chunks = [
+        chunk(sc, c, ts, keep=j == 0)
         for sc in scenarios
         for c in per_sc[sc]
-        for t in tasks_for(sc, c, ep_seeds[:1], keep=True)[:1] + tasks_for(sc, c, ep_seeds)[1:]
+        for j, ts in enumerate(tr_seeds if registry.get(c).learned else [None])
     ]
-    log.info("evaluating %d episodes", len(tasks))
-    eps = executor.map(run_task, tasks)
-    hist_keys = ("time", "tip_deflection", "tip_twist", "control_moment")
+    log.info("evaluating %d episodes", len(chunks) * len(ep_seeds))
+    eps = [
+        e
+        for part in executor.map(
+            run_chunk,
+            chunks,
+            progress="evaluation",
+            weights=[_EVAL_COST.get(c.controller, 1.0) for c in chunks],
+        )
+        for e in part
+    ]
+    hist_keys = _HISTORY_KEYS
     histories = []
     for e in eps:
         if "time" in e:
@@ -751,11 +1002,13 @@ def run_benchmark(
                 "train_seed": t.seed,
                 "timesteps": t.timesteps,
                 "folder": Path(t.out).name,
-                "resumed": resumed[t.out],
+                "reused": complete[t.out],
+                "retrained_after_interruption": restarted[t.out],
+                "resumed": complete[t.out] or restarted[t.out],
             }
             for t in train_tasks
         ],
-        "any_training_resumed": any(resumed.values()),
+        "any_training_resumed": any(complete.values()) or any(restarted.values()),
         "controllers": {sc: per_sc[sc] for sc in scenarios},
         "unavailable_controllers": missing_c,
         "unavailable_scenarios": missing_sc,
@@ -774,6 +1027,7 @@ def run_benchmark(
         "agents": {a: {k: repr(v) for k, v in hps[a].items()} for a in learned},
         "packages": _versions(),
         "statistics": statistics,
+        "targets": rl_targets(statistics),
         "learning_curves": curves,
         "results": rows,
         "episodes": eps,

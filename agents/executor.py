@@ -2,30 +2,78 @@
 
 Both return results in task order, so the same seeds give the same numbers on any backend.
 Workers limit BLAS to one thread (small matrix products are several times slower with more on
-this class of machine).
+this class of machine). ``map(..., progress="training", weights=...)`` shows a progress bar on
+stderr (tqdm) whose ETA weighs each task by its expected cost (e.g. its training steps).
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
 from wing_env.config import ConfigError
 
-__all__ = ["LocalExecutor", "RayExecutor", "make_executor"]
+__all__ = ["LocalExecutor", "Progress", "RayExecutor", "make_executor"]
+
+
+class Progress:
+    """A weighted progress bar with an ETA (tqdm on stderr; silent when tqdm is missing).
+
+    Parameters
+    ----------
+    desc : str or None
+        Label; None shows nothing.
+    weights : sequence of float
+        Expected cost of each task (any unit; the ETA is total weight left / weight rate).
+    """
+
+    def __init__(self, desc: str | None, weights: Sequence[float]) -> None:
+        self._bar = None
+        if desc is None or not weights:
+            return
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            return
+        self._bar = tqdm(
+            total=float(sum(weights)),
+            desc=desc,
+            unit="",
+            bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining} ETA {postfix}",
+            mininterval=1.0,
+            dynamic_ncols=True,
+        )
+        self._done = 0
+        self._n = len(weights)
+        self._bar.set_postfix_str(f"0/{self._n} tasks", refresh=False)
+
+    def update(self, weight: float) -> None:
+        """One task of this weight finished."""
+        if self._bar is not None:
+            self._done += 1
+            self._bar.set_postfix_str(f"{self._done}/{self._n} tasks", refresh=False)
+            self._bar.update(float(weight))
+
+    def close(self) -> None:
+        """End the bar."""
+        if self._bar is not None:
+            self._bar.close()
+
+
+def _weights(tasks: Sequence[Any], weights: Sequence[float] | None) -> list[float]:
+    if weights is None:
+        return [1.0] * len(tasks)
+    if len(weights) != len(tasks):
+        raise ValueError(f"weights: {len(weights)} given for {len(tasks)} tasks")
+    return [float(w) for w in weights]
 
 
 def _init_worker() -> None:
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)
-
-
-def _call(fn_task: tuple[Callable[[Any], Any], Any]) -> Any:
-    fn, task = fn_task
-    return fn(task)
 
 
 class LocalExecutor:
@@ -42,15 +90,37 @@ class LocalExecutor:
             raise ConfigError(f"workers = {workers}: must be >= 1")
         self.workers = workers or os.cpu_count() or 1
 
-    def map(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> list[Any]:
-        """Results of fn(task) in task order."""
-        if self.workers == 1 or len(tasks) <= 1:
-            from threadpoolctl import threadpool_limits
+    def map(
+        self,
+        fn: Callable[[Any], Any],
+        tasks: Sequence[Any],
+        *,
+        progress: str | None = None,
+        weights: Sequence[float] | None = None,
+    ) -> list[Any]:
+        """Results of fn(task) in task order (``progress``: label of a bar with an ETA)."""
+        w = _weights(tasks, weights)
+        bar = Progress(progress, w)
+        try:
+            if self.workers == 1 or len(tasks) <= 1:
+                from threadpoolctl import threadpool_limits
 
-            with threadpool_limits(1):
-                return [fn(t) for t in tasks]
-        with ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker) as pool:
-            return list(pool.map(_call, [(fn, t) for t in tasks], chunksize=4))
+                out = []
+                with threadpool_limits(1):
+                    for t, wt in zip(tasks, w):
+                        out.append(fn(t))
+                        bar.update(wt)
+                return out
+            results: list[Any] = [None] * len(tasks)
+            with ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker) as pool:
+                futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
+                for fut in as_completed(futures):
+                    i = futures[fut]
+                    results[i] = fut.result()
+                    bar.update(w[i])
+            return results
+        finally:
+            bar.close()
 
 
 class RayExecutor:
@@ -81,11 +151,30 @@ class RayExecutor:
                 ignore_reinit_error=True,
             )
 
-    def map(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> list[Any]:
-        """Results of fn(task) in task order."""
+    def map(
+        self,
+        fn: Callable[[Any], Any],
+        tasks: Sequence[Any],
+        *,
+        progress: str | None = None,
+        weights: Sequence[float] | None = None,
+    ) -> list[Any]:
+        """Results of fn(task) in task order (``progress``: label of a bar with an ETA)."""
         ray = self._ray
+        w = _weights(tasks, weights)
+        bar = Progress(progress, w)
         remote = ray.remote(num_cpus=1)(_remote_call)
-        return ray.get([remote.remote(fn, t) for t in tasks])
+        refs = [remote.remote(fn, t) for t in tasks]
+        index = {ref: i for i, ref in enumerate(refs)}
+        pending = list(refs)
+        try:
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    bar.update(w[index[ref]])
+            return ray.get(refs)
+        finally:
+            bar.close()
 
 
 def _remote_call(fn: Callable[[Any], Any], task: Any) -> Any:

@@ -15,6 +15,8 @@ training               [0, 1_000_000)               run j of a learned controlle
                                                     sub-env i resets with ``seed + i``
 evaluation callback    [1_000_000, 2_000_000)       the SB3 EvalCallback episodes during training
 benchmark episodes     [2_000_000, 3_000_000)       episode i of the benchmark: ``2_000_000 + i``
+tuning                 [3_000_000, 4_000_000)       hyperparameter search trials and their
+                                                    objective episodes (:mod:`agents.tune`)
 =====================  ===========================  ==============================================
 """
 
@@ -38,6 +40,7 @@ __all__ = [
     "LEARNED",
     "MODEL_BASED",
     "TRAIN_SEEDS",
+    "TUNING_SEEDS",
     "TRAIN_SEED_STRIDE",
     "ControllerSpec",
     "SeedRange",
@@ -71,13 +74,19 @@ class SeedRange:
 TRAIN_SEEDS = SeedRange("training", 0, 1_000_000)
 EVAL_CALLBACK_SEEDS = SeedRange("evaluation callback", 1_000_000, 2_000_000)
 EPISODE_SEEDS = SeedRange("benchmark episodes", 2_000_000, 3_000_000)
+TUNING_SEEDS = SeedRange("tuning", 3_000_000, 4_000_000)  # hyperparameter search only
 EVAL_SEED = EVAL_CALLBACK_SEEDS.start  # first seed of the EvalCallback's fixed episodes
 TRAIN_SEED_STRIDE = 1000  # training run j: seed 1000 j + offset (sub-env seeds never collide)
 
 
 def check_seeds(
     seeds: dict[str, Iterable[int]],
-    ranges: Iterable[SeedRange] = (TRAIN_SEEDS, EVAL_CALLBACK_SEEDS, EPISODE_SEEDS),
+    ranges: Iterable[SeedRange] = (
+        TRAIN_SEEDS,
+        EVAL_CALLBACK_SEEDS,
+        EPISODE_SEEDS,
+        TUNING_SEEDS,
+    ),
 ) -> None:
     """Raise ValueError unless the ranges are disjoint and every seed lies in its own range.
 

@@ -807,7 +807,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--quick", action="store_true", help="smoke run: 6 episodes, 2 short PPO runs (~1 min)"
     )
-    p.add_argument("--name", type=_name, help="report name (reports/<name>/)")
+    p.add_argument(
+        "--name",
+        type=_name,
+        help="report name (reports/<name>/); 'standard' selects the standard preset",
+    )
     p.add_argument("--out", default="reports", help="parent folder of the report")
     p.add_argument("--scenarios", help="comma-separated scenarios (default: preset)")
     p.add_argument(
@@ -833,7 +837,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="training runs per learned controller (default: preset)",
     )
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="executor")
-    p.add_argument("--workers", type=_number("int", 1, 1024), default=1, help="worker processes")
+    p.add_argument(
+        "--workers",
+        type=_number("int", 1, 1024),
+        help="worker processes (default: the preset's; standard: one per core)",
+    )
     _add_overwrite_option(p)
     p.set_defaults(func=cmd_benchmark)
 

@@ -1,0 +1,296 @@
+"""Hyperparameter search for the SB3 baselines (Optuna, as rl-zoo3 does).
+
+A study samples one algorithm's hyperparameters (:data:`SEARCH_SPACES`), trains each trial for
+the same budget the standard benchmark gives that algorithm, and scores it by the mean return
+of the deterministic policy over a fixed set of evaluation episodes (the same episodes for
+every trial, so trials are compared on paired episodes). Every seed a study draws lies in
+:data:`agents.registry.TUNING_SEEDS`, disjoint from the training, evaluation-callback and
+benchmark-episode ranges: tuning never sees a benchmark episode.
+
+The result is a JSON record of every trial (parameters, score, wall time, seeds) and, from the
+best trial, the rl-zoo3 YAML block that ``configs/agents/<algo>.yaml`` ships
+(:func:`render_agent_yaml`). ``scripts/tune_agents.py`` runs a study from the command line.
+
+The sampler is Optuna's TPE with a fixed seed; training itself is seeded, so a study is
+reproducible on one machine up to the nondeterminism of multi-threaded BLAS (training runs with
+one thread).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.registry import ALGOS, ENV_ID, TUNING_SEEDS
+from wing_env.config_core import ConfigError
+
+__all__ = [
+    "SEARCH_SPACES",
+    "objective_seeds",
+    "render_agent_yaml",
+    "run_study",
+    "sample",
+    "trial_seed",
+]
+
+log = logging.getLogger(__name__)
+
+#: Seeds of trial n's training envs start at ``TUNING_SEEDS.start + 1000 n``; the objective's
+#: episodes use the upper half of the tuning range.
+_TRIAL_STRIDE = 1000
+_OBJECTIVE_OFFSET = (TUNING_SEEDS.stop - TUNING_SEEDS.start) // 2
+
+
+def trial_seed(number: int) -> int:
+    """Training seed of trial ``number`` (in :data:`TUNING_SEEDS`)."""
+    seed = TUNING_SEEDS.start + _TRIAL_STRIDE * int(number)
+    if seed + _TRIAL_STRIDE > TUNING_SEEDS.start + _OBJECTIVE_OFFSET:
+        raise ConfigError(f"trial number = {number}: too many trials for the tuning seed range")
+    return seed
+
+
+def objective_seeds(episodes: int) -> list[int]:
+    """Episode seeds of the objective (the same for every trial)."""
+    start = TUNING_SEEDS.start + _OBJECTIVE_OFFSET
+    return [start + i for i in range(int(episodes))]
+
+
+def _arch(choice: str) -> str:
+    return f"dict(net_arch=[{choice}, {choice}])"
+
+
+def _ppo(trial) -> dict[str, Any]:
+    n_steps = trial.suggest_categorical("n_steps", [128, 256, 512])
+    return {
+        "n_envs": 8,
+        "n_steps": n_steps,
+        "batch_size": trial.suggest_categorical("batch_size", [128, 256, 512]),
+        "n_epochs": trial.suggest_categorical("n_epochs", [5, 10]),
+        "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99]),
+        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
+        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
+        "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
+        "ent_coef": 0.0,
+        "policy_kwargs": (
+            f"dict(net_arch=[{(w := trial.suggest_categorical('width', [32, 64]))}, {w}], "
+            f"log_std_init={trial.suggest_float('log_std_init', -2.5, -0.5):.3f})"
+        ),
+    }
+
+
+def _off_policy(trial, algo: str) -> dict[str, Any]:
+    hp: dict[str, Any] = {
+        "n_envs": 8,
+        "buffer_size": 100_000,
+        "learning_starts": trial.suggest_categorical("learning_starts", [500, 2000]),
+        "batch_size": trial.suggest_categorical("batch_size", [128, 256]),
+        "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99]),
+        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
+        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
+        "train_freq": 1,
+        "gradient_steps": 1,  # one update per 8 env steps: what a CPU budget affords
+        "policy_kwargs": _arch(trial.suggest_categorical("width", [32, 64])),
+    }
+    if algo == "td3":
+        hp["noise_type"] = "normal"
+        hp["noise_std"] = trial.suggest_categorical("noise_std", [0.05, 0.1, 0.2, 0.3])
+    return hp
+
+
+#: Per algorithm: trial -> the hyperparameter block (without n_timesteps).
+SEARCH_SPACES: dict[str, Callable[[Any], dict[str, Any]]] = {
+    "ppo": _ppo,
+    "sac": lambda t: _off_policy(t, "sac"),
+    "td3": lambda t: _off_policy(t, "td3"),
+}
+
+
+def sample(algo: str, trial) -> dict[str, Any]:
+    """One trial's hyperparameter block for ``algo`` (normalize on, MlpPolicy)."""
+    if algo not in SEARCH_SPACES:
+        raise ConfigError(f"algo = {algo!r}: allowed {', '.join(SEARCH_SPACES)}")
+    return {"policy": "MlpPolicy", "normalize": True, **SEARCH_SPACES[algo](trial)}
+
+
+def _yaml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return f"!!float {value!r}"
+    if isinstance(value, str):
+        return json.dumps(value)  # a double-quoted YAML string
+    raise TypeError(f"{value!r}: not a YAML scalar this writer knows")
+
+
+def render_agent_yaml(algo: str, hp: dict[str, Any], timesteps: int, provenance: list[str]) -> str:
+    """The rl-zoo3 YAML of ``configs/agents/<algo>.yaml`` for one block of hyperparameters.
+
+    Parameters
+    ----------
+    algo : str
+        Algorithm (for the header).
+    hp : dict
+        The block (as :func:`sample` returns it).
+    timesteps : int
+        ``n_timesteps`` of the block [env steps].
+    provenance : list of str
+        Comment lines (where the values come from).
+    """
+    lines = [f"# {algo.upper()} hyperparameters in rl-zoo3's format (one block per env id)."]
+    lines += [f"# {p}" for p in provenance]
+    lines.append(f"{ENV_ID}:")
+    block = {"n_envs": hp["n_envs"], "n_timesteps": float(timesteps)}
+    block.update({k: v for k, v in hp.items() if k not in block})
+    lines += [f"  {k}: {_yaml_value(v)}" for k, v in block.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _score(run: Path, algo: str, scenario: str, seeds: list[int]) -> tuple[float, float]:
+    from agents.envs import make_env
+    from agents.evaluate import run_episode
+    from agents.sb3 import SB3Policy
+
+    env = make_env(scenario)
+    policy = SB3Policy(run, algo, env=env)
+    returns = [run_episode(env, policy, s)["return"] for s in seeds]
+    return float(np.mean(returns)), float(np.std(returns, ddof=1) if len(returns) > 1 else 0.0)
+
+
+def run_study(
+    algo: str,
+    scenario: str = "gust",
+    *,
+    trials: int = 10,
+    timesteps: int,
+    episodes: int = 10,
+    sampler_seed: int = 0,
+    timeout_s: float | None = None,
+    first: dict[str, Any] | None = None,
+    workdir: str | Path | None = None,
+    progress: Callable[[str], None] | None = None,
+    checkpoint: Callable[[dict[str, Any]], None] | None = None,
+) -> dict[str, Any]:
+    """Run an Optuna study; returns the JSON-able record of every trial and the best block.
+
+    Parameters
+    ----------
+    algo : {"ppo", "sac", "td3"}
+        Algorithm.
+    scenario : str
+        Scenario the trials train and are scored on.
+    trials : int
+        Number of trials (TPE after ``min(5, trials // 3)`` random start-up trials).
+    timesteps : int
+        Training budget of every trial [env steps] (the standard benchmark's).
+    episodes : int
+        Objective episodes (seeds :func:`objective_seeds`).
+    sampler_seed : int
+        Seed of the TPE sampler.
+    timeout_s : float, optional
+        Start no trial after this many seconds (the study then has fewer than ``trials``).
+    first : dict, optional
+        Parameters of the first trial (``study.enqueue_trial``), e.g. the shipped config's.
+    workdir : str or Path, optional
+        Where trial runs go (default: a temporary folder, removed afterwards).
+    progress : callable, optional
+        Called with one line per finished trial.
+    checkpoint : callable, optional
+        Called with the study record (as returned) after every trial.
+    """
+    import optuna
+    import torch
+
+    from agents.sb3 import train
+
+    if algo not in ALGOS:
+        raise ConfigError(f"algo = {algo!r}: allowed {', '.join(ALGOS)}")
+    if trials < 1 or episodes < 1 or timesteps < 1:
+        raise ConfigError(
+            f"trials = {trials}, episodes = {episodes}, timesteps = {timesteps}: must be >= 1"
+        )
+    trial_seed(trials - 1)  # the range holds them all
+    torch.set_num_threads(1)
+    seeds = objective_seeds(episodes)
+    records: list[dict[str, Any]] = []
+    tmp = tempfile.TemporaryDirectory(prefix=f"wing-env-tune-{algo}-") if workdir is None else None
+    root = Path(tmp.name if tmp is not None else workdir)
+
+    def objective(trial) -> float:
+        hp = sample(algo, trial)
+        folder = root / f"trial-{trial.number:03d}"
+        folder.mkdir(parents=True, exist_ok=False)
+        config = folder / f"{algo}.yaml"
+        config.write_text(render_agent_yaml(algo, hp, timesteps, ["trial"]), encoding="utf-8")
+        seed = trial_seed(trial.number)
+        t0 = time.perf_counter()
+        run = train(
+            algo,
+            scenario,
+            seed,
+            timesteps,
+            folder / "run",
+            config=config,
+            eval_episodes=1,
+            eval_freq=timesteps,
+            progress_bar=False,
+        )
+        mean, std = _score(run, algo, scenario, seeds)
+        wall = time.perf_counter() - t0
+        records.append(
+            {
+                "number": trial.number,
+                "params": trial.params,
+                "hyperparameters": hp,
+                "train_seed": seed,
+                "mean_return": mean,
+                "std_return": std,
+                "wall_s": wall,
+            }
+        )
+        if progress is not None:
+            progress(f"{algo} trial {trial.number}: mean return {mean:.4f} ({wall:.0f} s)")
+        if checkpoint is not None:
+            checkpoint(record())
+        return mean
+
+    def record() -> dict[str, Any]:
+        return {
+            "algo": algo,
+            "scenario": scenario,
+            "env_id": ENV_ID,
+            "timesteps": int(timesteps),
+            "trials": records,
+            "best": max(records, key=lambda r: r["mean_return"]),
+            "objective": {
+                "metric": "mean return of the deterministic policy",
+                "episode_seeds": seeds,
+            },
+            "sampler": {"name": "TPESampler", "seed": sampler_seed},
+            "first_trial": first,
+            "timeout_s": timeout_s,
+            "seed_range": [TUNING_SEEDS.start, TUNING_SEEDS.stop],
+            "optuna_version": optuna.__version__,
+        }
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    sampler = optuna.samplers.TPESampler(
+        seed=sampler_seed, n_startup_trials=max(1, min(5, trials // 3))
+    )
+    study = optuna.create_study(direction="maximize", sampler=sampler)
+    if first is not None:
+        study.enqueue_trial(first)
+    try:
+        study.optimize(objective, n_trials=trials, timeout=timeout_s)
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    return record()

@@ -1,0 +1,53 @@
+"""The hyperparameter search: seeds in the tuning range, YAML the loader accepts."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("optuna")
+pytest.importorskip("stable_baselines3")
+
+from agents import registry  # noqa: E402
+from agents.hyperparams import load_hyperparameters  # noqa: E402
+from agents.tune import objective_seeds, render_agent_yaml, run_study, sample, trial_seed  # noqa: E402
+from wing_env.config_core import ConfigError  # noqa: E402
+
+
+def test_tuning_seeds_are_disjoint_from_the_benchmark_ranges():
+    seeds = [trial_seed(n) + i for n in range(50) for i in range(8)] + objective_seeds(20)
+    registry.check_seeds({registry.TUNING_SEEDS.name: seeds})
+    for r in (registry.TRAIN_SEEDS, registry.EVAL_CALLBACK_SEEDS, registry.EPISODE_SEEDS):
+        assert not r.overlaps(registry.TUNING_SEEDS)
+        assert not any(s in r for s in seeds)
+    assert set(objective_seeds(20)).isdisjoint(
+        trial_seed(n) + i for n in range(50) for i in range(8)
+    )
+
+
+def test_too_many_trials_is_an_error():
+    with pytest.raises(ConfigError, match="trial number"):
+        trial_seed(10**6)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_sampled_blocks_render_to_yaml_the_loader_accepts(algo, tmp_path):
+    import optuna
+
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=1))
+    trial = study.ask()
+    hp = sample(algo, trial)
+    path = tmp_path / f"{algo}.yaml"
+    path.write_text(render_agent_yaml(algo, hp, 12345, ["test"]), encoding="utf-8")
+    loaded = load_hyperparameters(algo, path)
+    assert loaded["n_timesteps"] == 12345
+    assert loaded["learning_rate"] == pytest.approx(hp["learning_rate"])
+    assert loaded["n_envs"] == hp["n_envs"]
+
+
+def test_a_tiny_study_records_every_trial_with_tuning_seeds():
+    study = run_study("td3", "gust", trials=2, timesteps=600, episodes=2)
+    assert len(study["trials"]) == 2
+    assert study["best"]["mean_return"] == max(t["mean_return"] for t in study["trials"])
+    for t in study["trials"]:
+        assert t["train_seed"] in registry.TUNING_SEEDS
+    assert all(s in registry.TUNING_SEEDS for s in study["objective"]["episode_seeds"])
