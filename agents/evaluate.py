@@ -123,13 +123,21 @@ class EpisodeTask:
     env_kwargs: tuple[tuple[str, Any], ...] = ()
     keep_history: bool = False
     trust_pickle: bool = False
+    allow_other_scenario: bool = False
 
 
 def run_task(task: EpisodeTask) -> dict[str, Any]:
     """Execute a task in this process (builds its own env and controller)."""
     env = make_env(task.scenario, **dict(task.env_kwargs))
     try:
-        ctrl = make_controller(task.controller, env, task.model, trust_pickle=task.trust_pickle)
+        ctrl = make_controller(
+            task.controller,
+            env,
+            task.model,
+            trust_pickle=task.trust_pickle,
+            scenario=task.scenario,
+            allow_other_scenario=task.allow_other_scenario,
+        )
         out = run_episode(env, ctrl, task.seed)
     finally:
         env.close()
@@ -237,9 +245,11 @@ def _train_seed(model: str | None) -> int | None:
     from pathlib import Path
 
     path = Path(model)
-    path = (path.parent if path.suffix == ".zip" else path) / "run.json"
+    folder = path.parent if path.suffix == ".zip" else path
     try:
-        return int(json.loads(path.read_text())["seed"])
+        if (folder / "policy.json").is_file():  # an exported policy
+            return int(json.loads((folder / "policy.json").read_text())["training"]["seed"])
+        return int(json.loads((folder / "run.json").read_text())["seed"])
     except (OSError, ValueError, KeyError, TypeError):
         return None
 
@@ -254,11 +264,14 @@ def evaluate(
     env_kwargs: dict[str, Any] | None = None,
     executor: Any = None,
     trust_pickle: bool = False,
+    allow_other_scenario: bool = False,
 ) -> dict[str, Any]:
     """Evaluate controllers on the same seeded episodes of one scenario.
 
     ``trust_pickle`` allows the learned policies' older pickled files
-    (:class:`agents.sb3.SB3Policy`).
+    (:class:`agents.sb3.SB3Policy`). A learned model (run folder or exported policy) trained on
+    another scenario is refused unless ``allow_other_scenario`` and its observation space
+    matches the scenario's exactly; one of another algorithm or observation space always is.
 
     The open loop and the clairvoyant optimum are always run too (the reductions and the
     efficacy are relative to them).
@@ -286,6 +299,7 @@ def evaluate(
             _train_seed(models.get(name)),
             kw,
             trust_pickle=trust_pickle,
+            allow_other_scenario=allow_other_scenario,
         )
         for name in names
         for i in range(episodes)

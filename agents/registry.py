@@ -222,7 +222,15 @@ def algo_class(algo: str):
     return _load(spec.algo)
 
 
-def make_controller(name: str, env: Any, model: str | None = None, *, trust_pickle: bool = False):
+def make_controller(
+    name: str,
+    env: Any,
+    model: str | None = None,
+    *,
+    trust_pickle: bool = False,
+    scenario: str | None = None,
+    allow_other_scenario: bool = False,
+):
     """Build a controller by name.
 
     Parameters
@@ -232,15 +240,35 @@ def make_controller(name: str, env: Any, model: str | None = None, *, trust_pick
     env : gymnasium.Env
         The env it will run on (model-based controllers read its plant).
     model : str, optional
-        Run folder of a trained learned controller (``model.zip`` and ``vecnormalize.json``).
+        A learned controller's trained run folder (``model.zip`` and ``vecnormalize.json``:
+        :class:`agents.sb3.SB3Policy`) or exported policy folder (``policy.json`` and
+        ``policy.npz``: :class:`agents.policy_export.ExportedPolicy`).
     trust_pickle : bool
         Allow an older run's pickled files (see :class:`agents.sb3.SB3Policy`).
+    scenario : str, optional
+        The evaluated scenario as the user named it (learned controllers refuse a model
+        trained on another one unless ``allow_other_scenario``).
+    allow_other_scenario : bool
+        Let a learned controller run on another scenario whose observation space matches
+        its training scenario's exactly.
     """
     spec = get(name)
     if spec.learned:
         if model is None:
             raise ConfigError(f"controller = {name}: needs --model (a trained run folder)")
-        return _load(spec.factory)(model, algo=name, env=env, trust_pickle=trust_pickle)
+        from agents.policy_export import is_exported_policy
+
+        factory = (
+            "agents.policy_export:ExportedPolicy" if is_exported_policy(model) else spec.factory
+        )
+        return _load(factory)(
+            model,
+            algo=name,
+            env=env,
+            trust_pickle=trust_pickle,
+            scenario=scenario,
+            allow_other_scenario=allow_other_scenario,
+        )
     if not is_available(name):
         raise ValueError(f"controller = {name}: {spec.factory} is not available in this build")
     return _load(spec.factory)(env)

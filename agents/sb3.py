@@ -282,6 +282,36 @@ def _save_run(model, folder: Path, suffix: str) -> None:
     save_model(model, folder / f"model{suffix}.zip")
 
 
+def _model_algo(data: dict[str, Any]) -> str | None:
+    """The algorithm a model.zip was saved by, from its policy class's module (no unpickling)."""
+    pc = data.get("policy_class")
+    module = pc.get("__module__") if isinstance(pc, dict) else None
+    if not isinstance(module, str):
+        return None
+    for algo in ("sac", "td3"):
+        if module == f"stable_baselines3.{algo}.policies":
+            return algo
+    if module in ("stable_baselines3.common.policies", "stable_baselines3.ppo.policies"):
+        return "ppo"  # ActorCriticPolicy (A2C shares it, but is not registered here)
+    return None
+
+
+def _model_obs_shape(data: dict[str, Any]) -> tuple[int, ...] | None:
+    """The observation shape a model.zip records (its JSON description; None if absent)."""
+    space = data.get("observation_space")
+    shape = space.get("_shape") if isinstance(space, dict) else None
+    if isinstance(shape, str):  # older SB3: a repr
+        try:
+            shape = ast.literal_eval(shape)
+        except (ValueError, SyntaxError, MemoryError, RecursionError):
+            return None
+    if isinstance(shape, list):
+        shape = tuple(shape)
+    if not (isinstance(shape, tuple) and all(isinstance(n, int) for n in shape)):
+        return None
+    return shape
+
+
 class SB3Policy:
     """A trained SB3 policy with its VecNormalize statistics, as a controller.
 
@@ -300,6 +330,18 @@ class SB3Policy:
         scenario from ``run.json``).
     trust_pickle : bool
         Allow an older run's pickled statistics / model entries (logs what it trusts).
+    scenario : str, optional
+        The evaluated scenario as the user named it (default: the env's scenario name). A run
+        whose ``run.json`` names another scenario is refused unless ``allow_other_scenario``.
+    allow_other_scenario : bool
+        Run on another scenario when its observation space (shape, bounds, names, mode and
+        observation settings) equals the training scenario's exactly.
+
+    Raises
+    ------
+    wing_env.report.io.ArtefactError
+        Files missing or corrupt; a model of another algorithm (``run.json``'s ``algo``, or the
+        model's policy class); observations of another shape; another scenario (see above).
     """
 
     needs_state = False
@@ -312,7 +354,16 @@ class SB3Policy:
         *,
         env: Any = None,
         trust_pickle: bool = False,
+        scenario: str | None = None,
+        allow_other_scenario: bool = False,
     ) -> None:
+        from agents.policy_export import (
+            _scenario_of,
+            check_observation,
+            check_scenario,
+            observation_signature,
+        )
+
         _algo_class(algo)
         run = Path(run)
         model_path = run if run.suffix == ".zip" else run / "model.zip"
@@ -320,9 +371,10 @@ class SB3Policy:
             raise ArtefactError(f"model {model_path}: not found (train one with wing-env train)")
         data = read_model_data(model_path)  # the model file first: corrupt is corrupt
         settings = read_run_settings(model_path.parent) or {}
-        if settings.get("algo", algo) != algo:
+        trained_algo = settings.get("algo", _model_algo(data))
+        if trained_algo not in (None, algo):
             raise ArtefactError(
-                f"model {model_path}: trained with algo = {settings['algo']!r}, not {algo!r}"
+                f"model {model_path}: trained with algo = {trained_algo!r}, not {algo!r}"
             )
         if env is None:
             from agents.evaluate import make_env
@@ -330,6 +382,23 @@ class SB3Policy:
             if "scenario" not in settings:
                 raise ArtefactError(f"model {model_path}: no run.json names its scenario")
             env = make_env(settings["scenario"])
+            scenario = settings["scenario"]
+        shown = _scenario_of(env, scenario)
+        where = f"model {model_path}"
+        trained_shape = _model_obs_shape(data)
+        if trained_shape is not None and trained_shape != tuple(env.observation_space.shape):
+            raise ArtefactError(
+                f"{where}: trained on observations of shape {trained_shape}, scenario "
+                f"{shown!r} gives {tuple(env.observation_space.shape)}"
+            )
+        if check_scenario(settings.get("scenario"), None, shown, where, allow_other_scenario):
+            from agents.evaluate import make_env
+
+            trained_env = make_env(settings["scenario"])
+            try:
+                check_observation(observation_signature(trained_env), env, where, shown)
+            finally:
+                trained_env.close()
         self.name = algo
         self.model = load_model(
             model_path,

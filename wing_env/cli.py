@@ -169,13 +169,15 @@ def _output_folder(text: str) -> Path:
 
 
 def _check_model(model: str) -> None:
-    """A trained run folder (with model.zip) or a model .zip file must exist."""
+    """A trained run folder (with model.zip), a model .zip file or an exported policy folder."""
     path = Path(model)
+    if path.is_dir() and (path / "policy.json").exists():
+        return  # an exported policy: its files are checked when loaded
     target = path / "model.zip" if path.is_dir() else path
     if not target.is_file() or target.suffix != ".zip":
         raise UserError(
             f"--model = {short_repr(model)}: expected a trained run folder with model.zip "
-            "(or a model .zip file)"
+            "(or a model .zip file, or an exported policy folder with policy.json)"
         )
 
 
@@ -495,13 +497,21 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         raise UserError(f"--seed + --episodes = {args.seed + args.episodes}: allowed <= {MAX_SEED}")
     _check_scenarios([args.scenario])
     if models:
-        from agents.evaluate import make_env
-        from agents.sb3 import SB3Policy
+        from agents.evaluate import make_controller, make_env
 
         env = make_env(args.scenario)  # check the model files once, before any episode
-        for algo in models:
-            SB3Policy(args.model, algo=algo, env=env, trust_pickle=args.trust_pickle)
-        env.close()
+        try:
+            for algo in models:
+                make_controller(
+                    algo,
+                    env,
+                    args.model,
+                    trust_pickle=args.trust_pickle,
+                    scenario=args.scenario,
+                    allow_other_scenario=args.allow_other_scenario,
+                )
+        finally:
+            env.close()
     res = evaluate(
         names,
         args.scenario,
@@ -510,6 +520,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         models=models,
         executor=make_executor(args.backend, args.workers),
         trust_pickle=args.trust_pickle,
+        allow_other_scenario=args.allow_other_scenario,
     )
     if args.json:
         _print_json(res)
@@ -788,8 +799,16 @@ def build_parser() -> argparse.ArgumentParser:
         default="lqr",
         help="comma-separated: " + ", ".join(CONTROLLERS),
     )
-    p.add_argument("--model", help="trained run folder for ppo/sac/td3")
+    p.add_argument(
+        "--model", help="trained run folder or exported policy folder for ppo/sac/td3"
+    )
     p.add_argument("--scenario", default="gust", help="env scenario")
+    p.add_argument(
+        "--allow-other-scenario",
+        action="store_true",
+        help="evaluate a model trained on another scenario (only where the observation spaces "
+        "match exactly)",
+    )
     p.add_argument(
         "--episodes",
         type=_number("int", 1, 100_000),

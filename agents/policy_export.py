@@ -1,0 +1,627 @@
+"""Trained SB3 policies exported as plain arrays: load without unpickling, act deterministically.
+
+A committed policy is a folder (written through :mod:`wing_env.report.io`: atomic files and the
+manifest :data:`wing_env.report.io.MARKER`) with two files:
+
+``policy.npz``
+    ``np.savez`` of float32 arrays only (loaded with ``allow_pickle=False``): ``w0, b0, ...,
+    w{L}, b{L}``, the weights and biases of the deterministic actor in layer order, ``w_i`` of
+    shape ``(out, in)`` (torch's ``nn.Linear`` layout). Only what the deterministic action needs:
+
+    ======  =====================================================  =====================
+    algo    layers                                                 output rule
+    ======  =====================================================  =====================
+    ppo     ``mlp_extractor.policy_net`` then ``action_net``        ``clip``: the mean
+    sac     ``actor.latent_pi`` then ``actor.mu``                   ``tanh``: tanh(mu)
+    td3     ``actor.mu`` (its last Tanh is the output rule)         ``tanh``
+    ======  =====================================================  =====================
+
+``policy.json``
+    ``format`` (``"wing-env-policy"``), ``version`` (1), ``algo``, ``env_id``
+    (:data:`wing_env.ENV_ID`), ``scenario`` (as trained: a name or a YAML path) and
+    ``scenario_name``; ``observation``: ``shape``, ``dtype``, ``low``/``high`` (the bounds of the
+    scenario's observation space), ``names``, ``obs_mode`` and ``settings`` (the scenario's
+    ``observation`` block: ``events``, ``mach``, ``bound``, ``noise_std``); ``action``:
+    ``shape``, ``dtype``, ``low``, ``high``; ``net_arch`` (hidden sizes), ``activation``
+    (hidden layers: one of :data:`ACTIVATIONS`), ``output`` (``clip`` or ``tanh``),
+    ``normalize`` (null, or VecNormalize's observation ``mean``, ``var``, ``clip_obs``,
+    ``epsilon``); ``training`` (``settings_sha256``, ``seed``, ``timesteps`` from ``run.json``
+    where present, and the model's ``num_timesteps``); ``policy_sha256`` (SHA-256 of
+    ``policy.npz``).
+
+The action of an observation ``o`` (float32, shape ``observation.shape``):
+
+1. ``z = clip((o - mean) / sqrt(var + epsilon), -clip_obs, clip_obs)`` in float64 (as SB3's
+   ``VecNormalize``), then rounded to float32 (as SB3 feeds its policy); no-op without
+   ``normalize``;
+2. ``h = act(w_i h + b_i)`` for each hidden layer, then ``y = w_L h + b_L``, in float64 with
+   each dot product an elementwise product summed by numpy (no BLAS: one thread, the same
+   summation order on every machine);
+3. ``clip``: ``a = y``; ``tanh``: ``a = low + (tanh(y) + 1) (high - low) / 2`` (SB3's
+   ``unscale_action``); finally ``a`` is rounded to float32 and clipped to ``[-1, 1]``.
+
+SB3's ``model.predict(z, deterministic=True)`` agrees to about 1e-6 (float32 torch arithmetic);
+:class:`ExportedPolicy` is bitwise repeatable, so the benchmark evaluating learned controllers
+through it and ``wing-env evaluate`` on the committed folder give identical rows.
+
+Every file that is missing, corrupt, truncated, tampered with (SHA-256 mismatch), inconsistent
+(shapes against ``net_arch`` and the spaces, dtypes, missing or extra arrays) or holds a pickled
+object raises :class:`wing_env.report.io.ArtefactError` (one line). A policy trained for another
+algorithm, or on an observation space that differs from the evaluated env's, is refused the
+same way (:func:`check_observation`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.registry import ALGOS, ENV_ID
+from agents.sb3_artefacts import _first_line, _read_json, _regular_file, read_run_settings
+from wing_env.report.io import ArtefactError, prepare_output_folder, write_output_folder
+
+__all__ = [
+    "ACTIVATIONS",
+    "FORMAT",
+    "POLICY_FILES",
+    "ExportedPolicy",
+    "check_observation",
+    "check_scenario",
+    "export_policy",
+    "is_exported_policy",
+    "observation_signature",
+]
+
+FORMAT = "wing-env-policy"
+VERSION = 1
+POLICY_FILES = ("policy.json", "policy.npz")
+_MAX_NPZ = 64 << 20  # bytes of policy.npz
+_MAX_WIDTH = 4096  # units of one layer
+_MAX_LAYERS = 16
+
+ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "tanh": np.tanh,
+    "relu": lambda x: np.maximum(x, 0.0),
+    "elu": lambda x: np.where(x > 0.0, x, np.expm1(np.minimum(x, 0.0))),
+    "leaky_relu": lambda x: np.where(x > 0.0, x, 0.01 * x),
+}
+_OUTPUTS = {"ppo": "clip", "sac": "tanh", "td3": "tanh"}
+
+
+# --------------------------------------------------------------------------- spaces
+
+
+def _box(space) -> dict[str, Any]:
+    return {
+        "shape": [int(n) for n in space.shape],
+        "dtype": str(np.dtype(space.dtype)),
+        "low": np.asarray(space.low, dtype=np.float64).ravel().tolist(),
+        "high": np.asarray(space.high, dtype=np.float64).ravel().tolist(),
+    }
+
+
+def observation_signature(env: Any) -> dict[str, Any]:
+    """What an observation of ``env`` means: its Box, names, mode and observation settings.
+
+    Two envs whose signatures are equal give the same observation vector layout and bounds; a
+    policy trained on one may run on the other.
+    """
+    base = env.unwrapped
+    sig = _box(env.observation_space)
+    sig["names"] = [str(n) for n in getattr(base, "observation_names", ())]
+    sig["obs_mode"] = str(getattr(base, "obs_mode", ""))
+    sc = getattr(base, "scenario", None)
+    obs = getattr(sc, "observation", None)
+    sig["settings"] = {} if obs is None else {k: getattr(obs, k) for k in type(obs).model_fields}
+    return sig
+
+
+def _differences(a: dict[str, Any], b: dict[str, Any], prefix: str = "") -> list[str]:
+    out = []
+    for key in sorted(set(a) | set(b)):
+        va, vb = a.get(key), b.get(key)
+        if isinstance(va, dict) and isinstance(vb, dict):
+            out += _differences(va, vb, f"{prefix}{key}.")
+        elif va != vb:
+            if isinstance(va, list) and isinstance(vb, list) and len(va) == len(vb):
+                i = next(i for i, (x, y) in enumerate(zip(va, vb)) if x != y)
+                out.append(f"{prefix}{key}[{i}] {va[i]!r} vs {vb[i]!r}")
+            else:
+                out.append(f"{prefix}{key} {_short(va)} vs {_short(vb)}")
+    return out
+
+
+def _short(v: Any) -> str:
+    text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def check_observation(trained: dict[str, Any], env: Any, where: str, scenario: str) -> None:
+    """One-line ArtefactError unless ``env``'s observation signature equals ``trained``."""
+    diff = _differences(trained, observation_signature(env))
+    if diff:
+        raise ArtefactError(
+            f"{where}: trained on another observation space than scenario {scenario!r} gives "
+            f"(trained vs now: {'; '.join(diff[:2])}{'; ...' if len(diff) > 2 else ''})"
+        )
+
+
+def _scenario_of(env: Any, scenario: str | None) -> str:
+    if scenario is not None:
+        return str(scenario)
+    sc = getattr(env.unwrapped, "scenario", None)
+    return str(getattr(sc, "name", ""))
+
+
+def check_scenario(
+    trained: str | None,
+    trained_name: str | None,
+    scenario: str,
+    where: str,
+    allow_other_scenario: bool,
+) -> bool:
+    """Whether the policy runs on another scenario than it was trained on (allowed only by flag).
+
+    Returns
+    -------
+    bool
+        True when the scenarios differ and ``allow_other_scenario`` lets it run (the caller
+        must then check that the observation spaces match exactly).
+    """
+    if trained is None or scenario in (trained, trained_name):
+        return False
+    if not allow_other_scenario:
+        raise ArtefactError(
+            f"{where}: trained on scenario {trained!r}, not {scenario!r}; evaluate it there, or "
+            "pass --allow-other-scenario (runs only where the observation spaces match exactly)"
+        )
+    return True
+
+
+# --------------------------------------------------------------------------- export
+
+
+def _torch_activation(module, where: str) -> str:
+    import torch.nn as nn
+
+    kinds = {nn.Tanh: "tanh", nn.ReLU: "relu", nn.ELU: "elu", nn.LeakyReLU: "leaky_relu"}
+    name = kinds.get(type(module))
+    if name is None:
+        raise ArtefactError(
+            f"{where}: activation {type(module).__name__} cannot be exported (allowed "
+            f"{', '.join(sorted(ACTIVATIONS))})"
+        )
+    if name == "elu" and module.alpha != 1.0:
+        raise ArtefactError(f"{where}: ELU alpha = {module.alpha}: only 1.0 can be exported")
+    if name == "leaky_relu" and module.negative_slope != 0.01:
+        raise ArtefactError(
+            f"{where}: LeakyReLU negative_slope = {module.negative_slope}: only 0.01 can be exported"
+        )
+    return name
+
+
+def _layers(modules, where: str) -> tuple[list[Any], list[str]]:
+    """The Linear layers and the activations after them, from torch modules in order."""
+    import torch.nn as nn
+
+    linears, acts = [], []
+    for m in modules:
+        if isinstance(m, nn.Linear):
+            if len(acts) < len(linears):
+                raise ArtefactError(f"{where}: two Linear layers without an activation between")
+            linears.append(m)
+        elif isinstance(m, nn.Sequential):
+            sub_l, sub_a = _layers(list(m), where)
+            if len(acts) < len(linears) and sub_l:
+                raise ArtefactError(f"{where}: two Linear layers without an activation between")
+            linears += sub_l
+            acts += sub_a
+        else:
+            if len(acts) != len(linears) - 1:
+                raise ArtefactError(f"{where}: activation {type(m).__name__} not after a layer")
+            acts.append(_torch_activation(m, where))
+    return linears, acts
+
+
+def _actor_layers(model, algo: str, where: str) -> tuple[list[Any], str]:
+    """Linear layers of the deterministic actor and the hidden activation name."""
+    import torch.nn as nn
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    policy = model.policy
+    extractor = getattr(policy, "actor", policy).features_extractor
+    if not isinstance(extractor, FlattenExtractor):
+        raise ArtefactError(
+            f"{where}: features extractor {type(extractor).__name__}: only the MLP policy's "
+            "FlattenExtractor can be exported"
+        )
+    if getattr(policy, "use_sde", False) or getattr(getattr(policy, "actor", None), "use_sde", 0):
+        raise ArtefactError(f"{where}: use_sde = True cannot be exported")
+    if algo == "ppo":
+        if getattr(policy, "squash_output", False):
+            raise ArtefactError(f"{where}: squash_output = True cannot be exported")
+        modules = [policy.mlp_extractor.policy_net, policy.action_net]
+        expected_last = False
+    elif algo == "sac":
+        modules = [policy.actor.latent_pi, policy.actor.mu]
+        expected_last = False
+    else:
+        mu = list(policy.actor.mu)
+        if not mu or not isinstance(mu[-1], nn.Tanh):
+            raise ArtefactError(f"{where}: TD3 actor does not end in Tanh")
+        modules = mu[:-1]
+        expected_last = False
+    linears, acts = _layers(modules, where)
+    if not linears or len(acts) != len(linears) - 1 or expected_last:
+        raise ArtefactError(f"{where}: actor is not Linear (activation Linear)* layers")
+    if len(set(acts)) > 1:
+        raise ArtefactError(f"{where}: hidden activations {sorted(set(acts))}: expected one kind")
+    return linears, (acts[0] if acts else "tanh")
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def export_policy(
+    run_folder: str | Path,
+    dest_folder: str | Path,
+    *,
+    algo: str | None = None,
+    scenario: str | None = None,
+    trust_pickle: bool = False,
+) -> Path:
+    """Export a training run's final policy as ``policy.npz`` + ``policy.json`` (module notes).
+
+    Parameters
+    ----------
+    run_folder : str or Path
+        Training run folder (``model.zip``, ``vecnormalize.json``, ``run.json``).
+    dest_folder : str or Path
+        Output folder: absent, empty or written by wing-env (its manifest); a user's files are
+        never replaced.
+    algo : {"ppo", "sac", "td3"}, optional
+        Default: ``run.json``'s ``algo`` (an explicit value must agree with it).
+    scenario : str, optional
+        Default: ``run.json``'s ``scenario`` (needed when the run has no ``run.json``).
+    trust_pickle : bool
+        Allow an older run's pickled files (see :class:`agents.sb3.SB3Policy`).
+
+    Returns
+    -------
+    Path
+        The destination folder.
+    """
+    from agents.envs import make_env
+    from agents.sb3 import SB3Policy
+
+    run = Path(run_folder)
+    target = prepare_output_folder(dest_folder, option="dest_folder")
+    settings = read_run_settings(run) or {}
+    where = f"run folder {run}"
+    algo = algo if algo is not None else settings.get("algo")
+    if algo not in ALGOS:
+        raise ArtefactError(f"{where}: algo = {algo!r}: allowed {', '.join(ALGOS)}")
+    scenario = scenario if scenario is not None else settings.get("scenario")
+    if scenario is None:
+        raise ArtefactError(f"{where}: no run.json names its scenario; pass scenario")
+    env = make_env(scenario)
+    try:
+        pol = SB3Policy(
+            run,
+            algo=algo,
+            env=env,
+            trust_pickle=trust_pickle,
+            scenario=scenario,
+        )
+        obs_sig = observation_signature(env)
+        act_box = _box(env.action_space)
+        scenario_name = str(env.unwrapped.scenario.name)
+    finally:
+        env.close()
+    linears, activation = _actor_layers(pol.model, algo, where)
+    arrays: dict[str, np.ndarray] = {}
+    for i, lin in enumerate(linears):
+        arrays[f"w{i}"] = lin.weight.detach().cpu().numpy().astype(np.float32)
+        arrays[f"b{i}"] = lin.bias.detach().cpu().numpy().astype(np.float32)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    npz = buf.getvalue()
+    normalize = None
+    if pol._mean is not None:
+        normalize = {
+            "mean": np.asarray(pol._mean, dtype=np.float64).tolist(),
+            "var": np.asarray(pol._var, dtype=np.float64).tolist(),
+            "clip_obs": float(pol._clip),
+            "epsilon": float(pol._eps),
+        }
+    training = {"num_timesteps": int(pol.model.num_timesteps)}
+    for key in ("settings_sha256", "seed", "timesteps"):
+        if key in settings:
+            training[key] = settings[key]
+    meta = {
+        "format": FORMAT,
+        "version": VERSION,
+        "algo": algo,
+        "env_id": ENV_ID,
+        "scenario": str(scenario),
+        "scenario_name": scenario_name,
+        "observation": obs_sig,
+        "action": act_box,
+        "net_arch": [int(lin.out_features) for lin in linears[:-1]],
+        "activation": activation,
+        "output": _OUTPUTS[algo],
+        "normalize": normalize,
+        "training": training,
+        "policy_sha256": _sha256(npz),
+    }
+    text = json.dumps(meta, indent=1, allow_nan=False) + "\n"
+
+    def build(tmp: Path) -> None:
+        (tmp / "policy.npz").write_bytes(npz)
+        (tmp / "policy.json").write_text(text, encoding="utf-8")
+
+    return write_output_folder(target, build, kind="policy")
+
+
+def is_exported_policy(folder: str | Path) -> bool:
+    """True when ``folder`` is a folder holding ``policy.json`` (an exported policy)."""
+    p = Path(folder)
+    return p.is_dir() and os.path.lexists(p / "policy.json")
+
+
+# --------------------------------------------------------------------------- load
+
+
+def _need(data: dict[str, Any], key: str, kind, where: str) -> Any:
+    v = data.get(key)
+    ok = isinstance(v, kind) and not (kind is not bool and isinstance(v, bool))
+    if not ok:
+        names = kind.__name__ if isinstance(kind, type) else "/".join(k.__name__ for k in kind)
+        raise ArtefactError(f"{where}: {key} = {_short(v)}: expected {names}")
+    return v
+
+
+def _numbers(v: Any, n: int, where: str, key: str, *, positive: bool = False) -> np.ndarray:
+    if not isinstance(v, list) or len(v) != n:
+        raise ArtefactError(f"{where}: {key}: expected a list of {n} numbers")
+    if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        raise ArtefactError(f"{where}: {key}: expected numbers")
+    arr = np.asarray(v, dtype=np.float64)
+    if not np.all(np.isfinite(arr)) or (positive and np.any(arr < 0)):
+        raise ArtefactError(f"{where}: {key}: must be finite{' and >= 0' if positive else ''}")
+    return arr
+
+
+def _check_box(box: Any, where: str, key: str) -> tuple[tuple[int, ...], np.ndarray, np.ndarray]:
+    if not isinstance(box, dict):
+        raise ArtefactError(f"{where}: {key}: expected an object")
+    shape = box.get("shape")
+    if (
+        not isinstance(shape, list)
+        or len(shape) != 1
+        or not all(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 4096 for n in shape)
+    ):
+        raise ArtefactError(f"{where}: {key}.shape = {_short(shape)}: expected [n], 1 <= n <= 4096")
+    if box.get("dtype") != "float32":
+        raise ArtefactError(f"{where}: {key}.dtype = {box.get('dtype')!r}: allowed 'float32'")
+    n = shape[0]
+    low = _numbers(box.get("low"), n, where, f"{key}.low")
+    high = _numbers(box.get("high"), n, where, f"{key}.high")
+    if np.any(low > high):
+        raise ArtefactError(f"{where}: {key}: low > high")
+    return (n,), low, high
+
+
+def _read_meta(path: Path) -> dict[str, Any]:
+    where = f"policy {path}"
+    data = _read_json(path, "policy")
+    if not isinstance(data, dict):
+        raise ArtefactError(f"{where}: corrupt (expected a JSON object)")
+    if data.get("format") != FORMAT:
+        raise ArtefactError(f"{where}: format = {_short(data.get('format'))}: allowed {FORMAT!r}")
+    if data.get("version") != VERSION:
+        raise ArtefactError(f"{where}: version = {_short(data.get('version'))}: allowed {VERSION}")
+    algo = _need(data, "algo", str, where)
+    if algo not in ALGOS:
+        raise ArtefactError(f"{where}: algo = {algo!r}: allowed {', '.join(ALGOS)}")
+    if data.get("env_id") != ENV_ID:
+        raise ArtefactError(f"{where}: env_id = {_short(data.get('env_id'))}: allowed {ENV_ID!r}")
+    _need(data, "scenario", str, where)
+    _need(data, "scenario_name", str, where)
+    obs = _need(data, "observation", dict, where)
+    (n_obs,), _, _ = _check_box(obs, where, "observation")
+    names = obs.get("names")
+    if not isinstance(names, list) or not all(isinstance(s, str) for s in names):
+        raise ArtefactError(f"{where}: observation.names: expected a list of strings")
+    if not isinstance(obs.get("obs_mode"), str) or not isinstance(obs.get("settings"), dict):
+        raise ArtefactError(f"{where}: observation: needs obs_mode (string) and settings (object)")
+    (n_act,), _, _ = _check_box(_need(data, "action", dict, where), where, "action")
+    arch = _need(data, "net_arch", list, where)
+    if len(arch) >= _MAX_LAYERS or not all(
+        isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= _MAX_WIDTH for n in arch
+    ):
+        raise ArtefactError(
+            f"{where}: net_arch = {_short(arch)}: expected < {_MAX_LAYERS} sizes in "
+            f"[1, {_MAX_WIDTH}]"
+        )
+    act = _need(data, "activation", str, where)
+    if act not in ACTIVATIONS:
+        raise ArtefactError(
+            f"{where}: activation = {act!r}: allowed {', '.join(sorted(ACTIVATIONS))}"
+        )
+    if data.get("output") != _OUTPUTS[algo]:
+        raise ArtefactError(
+            f"{where}: output = {_short(data.get('output'))}: {algo} needs {_OUTPUTS[algo]!r}"
+        )
+    norm = data.get("normalize")
+    if norm is not None:
+        if not isinstance(norm, dict):
+            raise ArtefactError(f"{where}: normalize: expected null or an object")
+        data["_mean"] = _numbers(norm.get("mean"), n_obs, where, "normalize.mean")
+        data["_var"] = _numbers(norm.get("var"), n_obs, where, "normalize.var", positive=True)
+        for key in ("clip_obs", "epsilon"):
+            v = norm.get(key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < 1e300:
+                raise ArtefactError(f"{where}: normalize.{key} = {_short(v)}: must be a number > 0")
+    if not isinstance(data.get("training", {}), dict):
+        raise ArtefactError(f"{where}: training: expected an object")
+    sha = data.get("policy_sha256")
+    if not isinstance(sha, str) or len(sha) != 64 or any(c not in "0123456789abcdef" for c in sha):
+        raise ArtefactError(f"{where}: policy_sha256 = {_short(sha)}: expected 64 hex digits")
+    data["_sizes"] = [n_obs, *arch, n_act]
+    return data
+
+
+def _read_arrays(path: Path, meta: dict[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:
+    where = f"policy weights {path}"
+    st = _regular_file(path, where, follow=False)
+    if st.st_size > _MAX_NPZ:
+        raise ArtefactError(f"{where}: {st.st_size} bytes, more than {_MAX_NPZ}")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ArtefactError(f"{where}: cannot read ({exc.strerror})") from None
+    if _sha256(raw) != meta["policy_sha256"]:
+        raise ArtefactError(f"{where}: SHA-256 differs from policy.json's policy_sha256 (altered?)")
+    sizes = meta["_sizes"]
+    n_layers = len(sizes) - 1
+    expected = {f"{k}{i}" for i in range(n_layers) for k in "wb"}
+    arrays: dict[str, np.ndarray] = {}
+    try:
+        with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
+            keys = set(npz.files)
+            if keys != expected:
+                missing, extra = sorted(expected - keys), sorted(keys - expected)
+                raise ArtefactError(
+                    f"{where}: arrays missing {missing or 'none'}, unexpected {extra or 'none'} "
+                    f"(net_arch {meta['net_arch']})"
+                )
+            for key in sorted(expected):
+                arrays[key] = npz[key]
+    except ArtefactError:
+        raise
+    except ValueError as exc:
+        if "pickle" in str(exc):
+            raise ArtefactError(f"{where}: holds a pickled object; refusing to unpickle it") from None
+        raise ArtefactError(f"{where}: corrupt or truncated ({_first_line(exc)})") from None
+    except Exception as exc:  # zipfile / npy format errors of a damaged file
+        raise ArtefactError(f"{where}: corrupt or truncated ({_first_line(exc)})") from None
+    layers = []
+    for i in range(n_layers):
+        w, b = arrays[f"w{i}"], arrays[f"b{i}"]
+        for key, arr, shape in ((f"w{i}", w, (sizes[i + 1], sizes[i])), (f"b{i}", b, (sizes[i + 1],))):
+            if arr.dtype != np.float32 or arr.shape != shape:
+                raise ArtefactError(
+                    f"{where}: {key}: {arr.dtype} {arr.shape}, expected float32 {shape} "
+                    f"(net_arch {meta['net_arch']}, spaces {sizes[0]} -> {sizes[-1]})"
+                )
+            if not np.all(np.isfinite(arr)):
+                raise ArtefactError(f"{where}: {key}: non-finite values")
+        layers.append((w.astype(np.float64), b.astype(np.float64)))
+    return layers
+
+
+class ExportedPolicy:
+    """An exported policy folder (``policy.json`` + ``policy.npz``) as a deterministic controller.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder written by :func:`export_policy`.
+    algo : {"ppo", "sac", "td3"}, optional
+        The controller it is evaluated as; a policy of another algorithm is refused.
+    env : gymnasium.Env, optional
+        The env it will run on (its observation signature must equal the policy's); default:
+        a fresh env of the policy's scenario.
+    scenario : str, optional
+        The evaluated scenario as named by the user (default: the env's scenario name). A
+        policy trained on another scenario is refused unless ``allow_other_scenario``.
+    allow_other_scenario : bool
+        Run on another scenario when the observation spaces match exactly.
+    trust_pickle : bool
+        Accepted for the registry's uniform call; nothing here is ever unpickled.
+    """
+
+    needs_state = False
+
+    def __init__(
+        self,
+        folder: str | Path,
+        algo: str | None = None,
+        *,
+        env: Any = None,
+        scenario: str | None = None,
+        allow_other_scenario: bool = False,
+        trust_pickle: bool = False,
+    ) -> None:
+        folder = Path(folder)
+        meta = _read_meta(folder / "policy.json")
+        where = f"policy {folder}"
+        if algo is not None and meta["algo"] != algo:
+            raise ArtefactError(f"{where}: trained with algo = {meta['algo']!r}, not {algo!r}")
+        self.layers = _read_arrays(folder / "policy.npz", meta)
+        if env is None:
+            from agents.envs import make_env
+
+            env = make_env(meta["scenario"])
+            scenario = meta["scenario"]
+        shown = _scenario_of(env, scenario)
+        check_scenario(
+            meta["scenario"], meta["scenario_name"], shown, where, allow_other_scenario
+        )
+        check_observation(meta["observation"], env, where, shown)
+        if _box(env.action_space) != {**meta["action"]}:
+            raise ArtefactError(f"{where}: trained for another action space than the env's")
+        self.meta = meta
+        self.name = meta["algo"]
+        self._act = ACTIVATIONS[meta["activation"]]
+        self._tanh = meta["output"] == "tanh"
+        self._low = np.asarray(meta["action"]["low"], dtype=np.float32)
+        self._high = np.asarray(meta["action"]["high"], dtype=np.float32)
+        norm = meta["normalize"]
+        self._mean = meta.get("_mean")
+        if norm is not None:
+            self._var = meta["_var"]
+            self._clip = float(norm["clip_obs"])
+            self._eps = float(norm["epsilon"])
+        self._shape = tuple(meta["observation"]["shape"])
+
+    def reset(self, seed: int | None = None, info: dict[str, Any] | None = None) -> None:
+        """Stateless policy: nothing to reset."""
+
+    def observe_state(self, x: np.ndarray) -> None:
+        """Not used."""
+
+    def actions(self, obs: np.ndarray) -> np.ndarray:
+        """Deterministic actions of a batch ``(n, n_obs)`` of observations -> ``(n, n_act)``."""
+        o = np.asarray(obs, dtype=np.float32)
+        if o.ndim != 2 or o.shape[1:] != self._shape:
+            raise ValueError(f"obs shape {o.shape}: expected (n, {self._shape[0]})")
+        x = o.astype(np.float64)
+        if self._mean is not None:
+            x = np.clip((x - self._mean) / np.sqrt(self._var + self._eps), -self._clip, self._clip)
+        h = x.astype(np.float32).astype(np.float64)
+        last = len(self.layers) - 1
+        for i, (w, b) in enumerate(self.layers):
+            # elementwise products summed by numpy: no BLAS, one summation order everywhere
+            h = (h[:, None, :] * w[None, :, :]).sum(axis=2) + b
+            if i < last:
+                h = self._act(h)
+        if self._tanh:
+            a = np.tanh(h).astype(np.float32)
+            a = self._low + (np.float32(0.5) * (a + np.float32(1.0)) * (self._high - self._low))
+        else:
+            a = h.astype(np.float32)
+        return np.clip(a.astype(np.float32), -1.0, 1.0)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Observation -> deterministic action, shape (1,), float32, in [-1, 1]."""
+        return self.actions(np.asarray(obs, dtype=np.float32).reshape(1, -1))[0]
