@@ -123,9 +123,13 @@ def observation_signature(env: Any) -> dict[str, Any]:
     return sig
 
 
+_ORDER = ("shape", "dtype", "obs_mode", "names", "settings", "low", "high")
+
+
 def _differences(a: dict[str, Any], b: dict[str, Any], prefix: str = "") -> list[str]:
     out = []
-    for key in sorted(set(a) | set(b)):
+    keys = set(a) | set(b)
+    for key in [k for k in _ORDER if k in keys] + sorted(keys - set(_ORDER)):
         va, vb = a.get(key), b.get(key)
         if isinstance(va, dict) and isinstance(vb, dict):
             out += _differences(va, vb, f"{prefix}{key}.")
@@ -202,7 +206,7 @@ def _torch_activation(module, where: str) -> str:
         raise ArtefactError(f"{where}: ELU alpha = {module.alpha}: only 1.0 can be exported")
     if name == "leaky_relu" and module.negative_slope != 0.01:
         raise ArtefactError(
-            f"{where}: LeakyReLU negative_slope = {module.negative_slope}: only 0.01 can be exported"
+            f"{where}: LeakyReLU negative_slope = {module.negative_slope}: only 0.01 exports"
         )
     return name
 
@@ -248,18 +252,15 @@ def _actor_layers(model, algo: str, where: str) -> tuple[list[Any], str]:
         if getattr(policy, "squash_output", False):
             raise ArtefactError(f"{where}: squash_output = True cannot be exported")
         modules = [policy.mlp_extractor.policy_net, policy.action_net]
-        expected_last = False
     elif algo == "sac":
         modules = [policy.actor.latent_pi, policy.actor.mu]
-        expected_last = False
     else:
         mu = list(policy.actor.mu)
         if not mu or not isinstance(mu[-1], nn.Tanh):
             raise ArtefactError(f"{where}: TD3 actor does not end in Tanh")
         modules = mu[:-1]
-        expected_last = False
     linears, acts = _layers(modules, where)
-    if not linears or len(acts) != len(linears) - 1 or expected_last:
+    if not linears or len(acts) != len(linears) - 1:
         raise ArtefactError(f"{where}: actor is not Linear (activation Linear)* layers")
     if len(set(acts)) > 1:
         raise ArtefactError(f"{where}: hidden activations {sorted(set(acts))}: expected one kind")
@@ -510,14 +511,19 @@ def _read_arrays(path: Path, meta: dict[str, Any]) -> list[tuple[np.ndarray, np.
         raise
     except ValueError as exc:
         if "pickle" in str(exc):
-            raise ArtefactError(f"{where}: holds a pickled object; refusing to unpickle it") from None
+            raise ArtefactError(
+                f"{where}: holds a pickled object; refusing to unpickle it"
+            ) from None
         raise ArtefactError(f"{where}: corrupt or truncated ({_first_line(exc)})") from None
     except Exception as exc:  # zipfile / npy format errors of a damaged file
         raise ArtefactError(f"{where}: corrupt or truncated ({_first_line(exc)})") from None
     layers = []
     for i in range(n_layers):
         w, b = arrays[f"w{i}"], arrays[f"b{i}"]
-        for key, arr, shape in ((f"w{i}", w, (sizes[i + 1], sizes[i])), (f"b{i}", b, (sizes[i + 1],))):
+        for key, arr, shape in (
+            (f"w{i}", w, (sizes[i + 1], sizes[i])),
+            (f"b{i}", b, (sizes[i + 1],)),
+        ):
             if arr.dtype != np.float32 or arr.shape != shape:
                 raise ArtefactError(
                     f"{where}: {key}: {arr.dtype} {arr.shape}, expected float32 {shape} "
@@ -574,9 +580,7 @@ class ExportedPolicy:
             env = make_env(meta["scenario"])
             scenario = meta["scenario"]
         shown = _scenario_of(env, scenario)
-        check_scenario(
-            meta["scenario"], meta["scenario_name"], shown, where, allow_other_scenario
-        )
+        check_scenario(meta["scenario"], meta["scenario_name"], shown, where, allow_other_scenario)
         check_observation(meta["observation"], env, where, shown)
         if _box(env.action_space) != {**meta["action"]}:
             raise ArtefactError(f"{where}: trained for another action space than the env's")

@@ -799,9 +799,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="lqr",
         help="comma-separated: " + ", ".join(CONTROLLERS),
     )
-    p.add_argument(
-        "--model", help="trained run folder or exported policy folder for ppo/sac/td3"
-    )
+    p.add_argument("--model", help="trained run folder or exported policy folder for ppo/sac/td3")
     p.add_argument("--scenario", default="gust", help="env scenario")
     p.add_argument(
         "--allow-other-scenario",
