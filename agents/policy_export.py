@@ -35,14 +35,15 @@ The action of an observation ``o`` (float32, shape ``observation.shape``):
    ``VecNormalize``), then rounded to float32 (as SB3 feeds its policy); no-op without
    ``normalize``;
 2. ``h = act(w_i h + b_i)`` for each hidden layer, then ``y = w_L h + b_L``, in float64 with
-   each dot product an elementwise product summed by numpy (no BLAS: one thread, the same
-   summation order on every machine);
+   each dot product an elementwise product summed by numpy (no BLAS: one thread, a summation
+   order that does not depend on threads or BLAS kernels);
 3. ``clip``: ``a = y``; ``tanh``: ``a = low + (tanh(y) + 1) (high - low) / 2`` (SB3's
    ``unscale_action``); finally ``a`` is rounded to float32 and clipped to ``[-1, 1]``.
 
 SB3's ``model.predict(z, deterministic=True)`` agrees to about 1e-6 (float32 torch arithmetic);
-:class:`ExportedPolicy` is bitwise repeatable, so the benchmark evaluating learned controllers
-through it and ``wing-env evaluate`` on the committed folder give identical rows.
+:class:`ExportedPolicy` is bitwise repeatable (same numpy build and CPU), so the benchmark
+evaluating learned controllers through it and ``wing-env evaluate`` on the committed folder give
+identical rows.
 
 Every file that is missing, corrupt, truncated, tampered with (SHA-256 mismatch), inconsistent
 (shapes against ``net_arch`` and the spaces, dtypes, missing or extra arrays) or holds a pickled
@@ -615,7 +616,7 @@ class ExportedPolicy:
         h = x.astype(np.float32).astype(np.float64)
         last = len(self.layers) - 1
         for i, (w, b) in enumerate(self.layers):
-            # elementwise products summed by numpy: no BLAS, one summation order everywhere
+            # elementwise products summed by numpy: no BLAS, no thread-dependent order
             h = (h[:, None, :] * w[None, :, :]).sum(axis=2) + b
             if i < last:
                 h = self._act(h)
