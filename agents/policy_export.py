@@ -21,7 +21,7 @@ manifest :data:`wing_env.report.io.MARKER`) with two files:
     (:data:`wing_env.ENV_ID`), ``scenario`` (as trained: a name or a YAML path) and
     ``scenario_name``; ``observation``: ``shape``, ``dtype``, ``low``/``high`` (the bounds of the
     scenario's observation space), ``names``, ``obs_mode`` and ``settings`` (the scenario's
-    ``observation`` block: ``events``, ``mach``, ``bound``, ``noise_std``); ``action``:
+    ``observation`` block less ``noise_std``: ``events``, ``mach``, ``bound``); ``action``:
     ``shape``, ``dtype``, ``low``, ``high``; ``net_arch`` (hidden sizes), ``activation``
     (hidden layers: one of :data:`ACTIVATIONS`), ``output`` (``clip`` or ``tanh``),
     ``normalize`` (null, or VecNormalize's observation ``mean``, ``var``, ``clip_obs``,
@@ -94,6 +94,7 @@ ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
     "leaky_relu": lambda x: np.where(x > 0.0, x, 0.01 * x),
 }
 _OUTPUTS = {"ppo": "clip", "sac": "tanh", "td3": "tanh"}
+_NOT_COMPARED = ("noise_std",)
 
 
 # --------------------------------------------------------------------------- spaces
@@ -112,7 +113,8 @@ def observation_signature(env: Any) -> dict[str, Any]:
     """What an observation of ``env`` means: its Box, names, mode and observation settings.
 
     Two envs whose signatures are equal give the same observation vector layout and bounds; a
-    policy trained on one may run on the other.
+    policy trained on one may run on the other. The sensor noise level (``noise_std``) is not
+    part of it (evaluating a policy under more noise is a legitimate robustness test).
     """
     base = env.unwrapped
     sig = _box(env.observation_space)
@@ -120,7 +122,9 @@ def observation_signature(env: Any) -> dict[str, Any]:
     sig["obs_mode"] = str(getattr(base, "obs_mode", ""))
     sc = getattr(base, "scenario", None)
     obs = getattr(sc, "observation", None)
-    sig["settings"] = {} if obs is None else {k: getattr(obs, k) for k in type(obs).model_fields}
+    fields = () if obs is None else type(obs).model_fields
+    # sensor noise changes the observations' distribution, not their meaning: not compared
+    sig["settings"] = {k: getattr(obs, k) for k in fields if k not in _NOT_COMPARED}
     return sig
 
 

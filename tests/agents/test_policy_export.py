@@ -213,6 +213,9 @@ def test_refusals_of_algorithm_observation_and_scenario(tiny_policies):
         ExportedPolicy(folder, algo="ppo", env=make_env("boom"), scenario="boom")
     # boom observes exactly what gust does: runs with the flag
     ExportedPolicy(folder, "ppo", env=make_env("boom"), scenario="boom", allow_other_scenario=True)
+    # more sensor noise: the same observation space (a robustness test, not refused)
+    noisy = make_env("gust", overrides=("observation.noise_std=0.1",))
+    ExportedPolicy(folder, "ppo", env=noisy, scenario="gust").act(noisy.reset(seed=0)[0])
     # same scenario name, other observation settings: always refused
     for override, field in (
         ("observation.bound=50", "observation.*high\\[0\\] 100.0 vs 50.0|low\\[0\\]"),
