@@ -478,6 +478,18 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export_policy(args: argparse.Namespace) -> int:
+    """Export a training run's policy as plain arrays + JSON (loads without unpickling)."""
+    from agents.policy_export import export_policy
+    from wing_env.report.io import prepare_output_folder
+
+    _check_model(args.model)
+    prepare_output_folder(args.out, option="--out")  # before loading anything
+    path = export_policy(args.model, args.out, algo=args.algo, trust_pickle=args.trust_pickle)
+    print(f"policy written to {path}/policy.npz and {path}/policy.json")
+    return 0
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate controllers on seeded episodes of a scenario."""
     from agents.evaluate import CONTROLLERS, evaluate
@@ -792,6 +804,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_trust_option(p)
     p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser(
+        "export-policy",
+        help="write a trained run's policy as policy.npz + policy.json (for committing)",
+    )
+    p.add_argument("--model", required=True, help="trained run folder (wing-env train --out)")
+    p.add_argument("--out", required=True, type=_output_folder, help="policy folder to write")
+    p.add_argument(
+        "--algo", choices=list(ALGOS), help="algorithm (default: the run's run.json; must agree)"
+    )
+    _add_trust_option(p)
+    p.set_defaults(func=cmd_export_policy)
 
     p = sub.add_parser("evaluate", help="evaluate controllers on seeded episodes")
     p.add_argument(

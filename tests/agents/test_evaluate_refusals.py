@@ -77,3 +77,27 @@ def test_exported_policy_reproduces_the_run_folder(capsys, tiny_runs, tiny_polic
     assert res["run"]["return"] == pytest.approx(res["policy"]["return"], rel=1e-4)
     code, again, _ = _evaluate(capsys, "--controller", "sac", "--model", str(tiny_policies["sac"]))
     assert json.loads(again)["results"] == json.loads(out)["results"]  # exactly, run to run
+
+
+def test_export_policy_command(capsys, tiny_runs, tmp_path):
+    out = tmp_path / "committed"
+    assert main(["export-policy", "--model", str(tiny_runs["sac"]), "--out", str(out)]) == 0
+    assert "policy.npz" in capsys.readouterr().out
+    assert (out / "policy.json").is_file() and (out / "policy.npz").is_file()
+    line = _export_refusal(
+        capsys, "--model", str(tiny_runs["sac"]), "--out", str(out), "--algo", "td3"
+    )
+    assert "trained with algo = 'sac', not 'td3'" in line
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "x.txt").write_text("mine")
+    line = _export_refusal(
+        capsys, "--model", str(tiny_runs["sac"]), "--out", str(tmp_path / "mine")
+    )
+    assert "not written by wing-env" in line
+
+
+def _export_refusal(capsys, *argv):
+    code = main(["export-policy", *argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    return err[0]
