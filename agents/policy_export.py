@@ -66,7 +66,12 @@ import numpy as np
 
 from agents.registry import ALGOS, ENV_ID
 from agents.sb3_artefacts import _first_line, _read_json, _regular_file, read_run_settings
-from wing_env.report.io import ArtefactError, prepare_output_folder, write_output_folder
+from wing_env.report.io import (
+    ArtefactError,
+    OutputError,
+    prepare_output_folder,
+    write_output_folder,
+)
 
 __all__ = [
     "ACTIVATIONS",
@@ -310,6 +315,12 @@ def export_policy(
 
     run = Path(run_folder)
     target = prepare_output_folder(dest_folder, option="dest_folder")
+    other = sorted(set(target.owned) - set(POLICY_FILES))
+    if other:  # a run or report folder: replacing its contents would delete the user's work
+        raise OutputError(
+            f"dest_folder = {target.shown}: a wing-env folder holding {', '.join(other[:3])}, "
+            "not an exported policy; choose another folder"
+        )
     settings = read_run_settings(run) or {}
     where = f"run folder {run}"
     algo = algo if algo is not None else settings.get("algo")

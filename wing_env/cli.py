@@ -481,11 +481,14 @@ def cmd_train(args: argparse.Namespace) -> int:
 def cmd_export_policy(args: argparse.Namespace) -> int:
     """Export a training run's policy as plain arrays + JSON (loads without unpickling)."""
     from agents.policy_export import export_policy
-    from wing_env.report.io import prepare_output_folder
+    from wing_env.report.io import OutputError, prepare_output_folder
 
     _check_model(args.model)
     prepare_output_folder(args.out, option="--out")  # before loading anything
-    path = export_policy(args.model, args.out, algo=args.algo, trust_pickle=args.trust_pickle)
+    try:
+        path = export_policy(args.model, args.out, algo=args.algo, trust_pickle=args.trust_pickle)
+    except OutputError as exc:
+        raise OutputError(str(exc).replace("dest_folder = ", "--out = ", 1)) from None
     print(f"policy written to {path}/policy.npz and {path}/policy.json")
     return 0
 
