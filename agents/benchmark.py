@@ -46,6 +46,7 @@ __all__ = [
     "TrainTask",
     "claims",
     "render_report",
+    "publish_policy",
     "rl_targets",
     "run_benchmark",
     "summarize",
@@ -1002,6 +1003,7 @@ def run_benchmark(
                 "train_seed": t.seed,
                 "timesteps": t.timesteps,
                 "folder": Path(t.out).name,
+                "policy": f"policies/{Path(t.out).name}",
                 "reused": complete[t.out],
                 "retrained_after_interruption": restarted[t.out],
                 "resumed": complete[t.out] or restarted[t.out],
@@ -1044,4 +1046,31 @@ def run_benchmark(
         )
         return doc
 
-    return write_report_folder(target, build)
+    report = write_report_folder(target, build)
+    for t in train_tasks:  # the evaluated policies, beside results.json
+        publish_policy(
+            runs[(t.algo, t.scenario, t.seed)], target.path / "policies" / Path(t.out).name
+        )
+    return report
+
+
+def publish_policy(src: str | Path, dest: str | Path) -> Path:
+    """Copy an exported policy folder (the bytes the benchmark evaluated) to ``dest``.
+
+    ``dest`` follows the output rules of :mod:`wing_env.report.io` (absent, empty or an
+    exported policy wing-env wrote); the copy is checked by loading it.
+    """
+    from agents.policy_export import POLICY_FILES, ExportedPolicy
+    from wing_env.report.io import prepare_output_folder, write_output_folder
+
+    src = Path(src)
+    data = {name: (src / name).read_bytes() for name in POLICY_FILES}
+    target = prepare_output_folder(dest, option="policy folder")
+
+    def build(tmp: Path) -> None:
+        for name, blob in data.items():
+            (tmp / name).write_bytes(blob)
+
+    folder = write_output_folder(target, build, kind="policy")
+    ExportedPolicy(folder)  # the published copy loads (sha256, shapes)
+    return folder
