@@ -26,15 +26,24 @@ import numpy as np
 
 from agents.registry import ALGOS, EVAL_SEED
 from agents.sb3_artefacts import (
+    PickleRefused,
     apply_vecnormalize_stats,
+    check_run_settings,
+    clear_run_folder,
     find_stats,
     load_model,
+    load_replay_buffer,
     prepare_run_folder,
+    prune_replay_buffers,
     read_model_data,
     read_run_settings,
+    replay_buffer_path,
+    run_settings_record,
     save_model,
+    save_replay_buffer,
     save_vecnormalize,
     start_run_folder,
+    stats_path,
 )
 from wing_env.config_core import ConfigError
 from wing_env.report.io import ArtefactError
@@ -80,14 +89,20 @@ def load_hyperparameters(algo: str, path: str | Path | None = None) -> dict[str,
     return load(algo, path)
 
 
-def latest_checkpoint(out: Path) -> tuple[int, Path] | None:
-    """Newest complete checkpoint (steps, model path) of a run folder, if any."""
+def checkpoints(out: Path) -> list[tuple[int, Path]]:
+    """The checkpoints (steps, model path) of a run folder, newest first."""
     ckpts = []
     for p in (out / "checkpoints").glob("model_*_steps.zip"):
         m = _CKPT.search(p.name)
         if m:
             ckpts.append((int(m.group(1)), p))
-    return max(ckpts) if ckpts else None
+    return sorted(ckpts, reverse=True)
+
+
+def latest_checkpoint(out: Path) -> tuple[int, Path] | None:
+    """Newest checkpoint (steps, model path) of a run folder, if any (not checked)."""
+    found = checkpoints(out)
+    return found[0] if found else None
 
 
 def _make_train_env(scenario: str, n_envs: int, seed: int):
@@ -107,6 +122,24 @@ def _make_train_env(scenario: str, n_envs: int, seed: int):
     return VecMonitor(venv)
 
 
+def rollout_steps(algo: str, hp: dict[str, Any], n_envs: int) -> int:
+    """Env steps of one rollout: ``n_steps * n_envs`` (PPO), ``train_freq * n_envs`` (SAC/TD3)."""
+    per_env = int(hp.get("n_steps", 2048)) if algo == "ppo" else int(hp.get("train_freq", 1))
+    return max(per_env, 1) * n_envs
+
+
+def eval_steps(total: int, rollout: int, eval_freq: int | None = None, evals: int = 5) -> int:
+    """Env steps between callback evaluations: never below one rollout.
+
+    The requested ``eval_freq`` (default: about ``evals`` evaluations over the run, counting
+    the full rollout an on-policy run always collects) is rounded to the nearest whole number
+    of rollouts, at least one; so a run makes at most ``ceil(max(total, rollout) / rollout)``
+    evaluations.
+    """
+    want = eval_freq if eval_freq is not None else max(total, rollout) // evals
+    return max(1, round(want / rollout)) * rollout
+
+
 def train(
     algo: str = "ppo",
     scenario: str = "gust",
@@ -121,6 +154,7 @@ def train(
     checkpoint_freq: int | None = None,
     progress_bar: bool = True,
     trust_pickle: bool = False,
+    restart: bool = False,
 ) -> Path:
     """Train (or resume) an SB3 policy on a scenario; returns the run folder.
 
@@ -135,23 +169,41 @@ def train(
     timesteps : int, optional
         Total env steps (default: the config's ``n_timesteps``).
     out : str or Path
-        Run folder; an existing one with checkpoints is resumed to the same total.
+        Run folder; an existing one is resumed from its newest usable checkpoint to the same
+        total, if its recorded settings are these (else a one-line error naming each
+        difference).
     config : str or Path, optional
         rl-zoo3 style YAML (default: the shipped ``wing_env/configs/agents/<algo>.yaml``).
     n_envs : int, optional
         Override the config's ``n_envs``.
-    eval_episodes, eval_freq, checkpoint_freq : int
-        Evaluation set size, and the frequencies in total env steps.
+    eval_episodes : int
+        Episodes per callback evaluation.
+    eval_freq : int, optional
+        Env steps between evaluations, rounded to whole rollouts (at least one; default about
+        5 per run; see :func:`eval_steps`).
+    checkpoint_freq : int, optional
+        Env steps between checkpoints (default a fifth of the run); saved at rollout starts.
     progress_bar : bool
         Show SB3's progress bar (tqdm / rich).
     trust_pickle : bool
         Allow resuming an older run whose statistics are pickles (logs what it trusts).
+    restart : bool
+        Start afresh in ``out``: remove the files wing-env wrote there (never others) first.
+
+    Raises
+    ------
+    ConfigError
+        Bad settings; a run folder recorded with other settings (or another algorithm).
+    wing_env.report.io.ArtefactError
+        No usable checkpoint to resume (each corrupt one is logged), a file that would need
+        unpickling, a corrupt ``run.json`` or evaluation log.
     """
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
     from agents.callbacks import AtomicCheckpoint, SeededEval
     from agents.envs import make_env
+    from wing_env import ENV_ID
 
     cls = _algo_class(algo)
     hp = load_hyperparameters(algo, config)
@@ -164,35 +216,60 @@ def train(
     hp.pop("n_envs", None)
     if n_envs < 1:
         raise ConfigError(f"n_envs = {n_envs}: must be >= 1")
+    if eval_episodes < 1:
+        raise ConfigError(f"eval_episodes = {eval_episodes}: must be >= 1")
+    for name, value in (("eval_freq", eval_freq), ("checkpoint_freq", checkpoint_freq)):
+        if value is not None and value < 1:
+            raise ConfigError(f"{name} = {value}: must be >= 1")
     policy = hp.pop("policy", "MlpPolicy")
     normalize = bool(hp.pop("normalize", True))
+    if hp.get("noise_type") is not None:
+        hp["noise_std"] = float(hp.get("noise_std", 0.1))
+    recorded_hp = dict(hp)  # JSON-able: the config's keys as given (SB3 defaults for the rest)
     noise_type = hp.pop("noise_type", None)
     noise_std = float(hp.pop("noise_std", 0.1))
     if noise_type is not None:
         from stable_baselines3.common.noise import NormalActionNoise
 
         hp["action_noise"] = NormalActionNoise(np.zeros(1), noise_std * np.ones(1))
+    on_policy = algo == "ppo"
+    every = eval_steps(total, rollout_steps(algo, hp, n_envs), eval_freq)
+    ckpt_steps = max(1, checkpoint_freq or max(total // 5, 1))
+    settings = run_settings_record(
+        {
+            "env_id": ENV_ID,
+            "algo": algo,
+            "scenario": scenario,
+            "seed": seed,
+            "timesteps": total,
+            "n_envs": n_envs,
+            "policy": policy,
+            "normalize": normalize,
+            "hyperparameters": recorded_hp,
+            "eval_episodes": eval_episodes,
+            "eval_freq": every,
+            "checkpoint_freq": ckpt_steps,
+        }
+    )
+
     out, existing = prepare_run_folder(out, trust_pickle=trust_pickle)
-    resume = latest_checkpoint(out) if existing else None
     if existing:
         previous = read_run_settings(out)
         if previous is not None and previous.get("algo", algo) != algo:
             raise ArtefactError(
-                f"run folder {out}: trained with algo = {previous['algo']!r}, not {algo!r}"
+                f"run folder {out}: trained with algo = {previous['algo']!r}, not {algo!r} "
+                "(each algorithm has its own run folder)"
             )
+        if restart:
+            removed = clear_run_folder(out)
+            log.info("--restart: removed %d files wing-env wrote in %s", len(removed), out)
+            existing = False
+        else:
+            check_run_settings(out, settings, previous)
     start_run_folder(out, adopt=trust_pickle)
-    venv = _make_train_env(scenario, n_envs, seed)
+    base_venv = _make_train_env(scenario, n_envs, seed)
     eval_env = VecMonitor(DummyVecEnv([lambda: make_env(scenario)]))  # same wrappers as venv
     if normalize:
-        stats = None
-        if resume is not None:
-            stats = find_stats(resume[1], trust_pickle, venv.observation_space.shape)
-            if stats is None:
-                raise ArtefactError(f"checkpoint {resume[1]}: its VecNormalize statistics are gone")
-        if stats is not None:
-            venv = apply_vecnormalize_stats(stats, venv)
-        else:
-            venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=hp.get("gamma", 0.99))
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
     try:
         import tensorboard  # noqa: F401
@@ -200,36 +277,27 @@ def train(
         tb = str(out / "tb")
     except ImportError:
         tb = None
-    if resume is not None:
-        model = load_model(
-            resume[1],
-            algo,
-            observation_space=venv.observation_space,
-            action_space=venv.action_space,
-            env=venv,
-            hp=hp,
-            policy=policy,
-            trust_pickle=trust_pickle,
-            tensorboard_log=tb,
+    found = checkpoints(out) if existing else []
+    if found:
+        model, venv = _resume(
+            out, found, algo, base_venv, hp, policy, normalize, trust_pickle, tb, on_policy
         )
         log.info("resuming %s from %d steps", out, model.num_timesteps)
     else:
+        venv = base_venv
+        if normalize:
+            venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=hp.get("gamma", 0.99))
         model = cls(policy, venv, seed=seed, verbose=0, tensorboard_log=tb, **hp)
-    eval_every = max(1, (eval_freq or max(total // 5, 1)) // n_envs)
-
-    ckpt_steps = max(1, checkpoint_freq or max(total // 5, 1))
-    on_policy = algo == "ppo"
-
+    start = model.num_timesteps
     callbacks = CallbackList(
         [
-            AtomicCheckpoint(
-                out / "checkpoints", ckpt_steps, on_policy, _save_run, model.num_timesteps
-            ),
+            AtomicCheckpoint(out / "checkpoints", ckpt_steps, True, _save_checkpoint, start),
             SeededEval(
                 eval_env,
                 eval_seed=EVAL_SEED,
                 n_eval_episodes=eval_episodes,
-                eval_freq=eval_every,
+                eval_steps=every,
+                start_steps=start,
                 log_path=str(out / "eval"),
                 best_model_save_path=None,
                 deterministic=True,
@@ -238,31 +306,76 @@ def train(
             ),
         ]
     )
-    remaining = total - model.num_timesteps
-    settings = {
-        "algo": algo,
-        "scenario": scenario,
-        "seed": seed,
-        "timesteps": total,
-        "n_envs": n_envs,
-        "policy": policy,
-        "normalize": normalize,
-        "hyperparameters": {k: repr(v) for k, v in hp.items()},
-    }
     from wing_env.report.io import atomic_write_text
 
-    atomic_write_text(out / "run.json", json.dumps(settings, indent=2))
+    atomic_write_text(out / "run.json", json.dumps(settings, indent=2) + "\n")
+    remaining = total - start
     if remaining > 0:
         model.learn(
             remaining,
             callback=callbacks,
-            reset_num_timesteps=resume is None,
+            reset_num_timesteps=not found,
             progress_bar=progress_bar and _has_progress_bar(),
         )
     _save_run(model, out, "")
     venv.close()
     eval_env.close()
     return out
+
+
+def _resume(out, found, algo, base_venv, hp, policy, normalize, trust_pickle, tb, on_policy):
+    """Load the newest usable checkpoint: (model, venv); corrupt ones are skipped with a warning.
+
+    A checkpoint is usable when its model zip, its VecNormalize statistics (``normalize``) and
+    its replay buffer (SAC/TD3) all load and fit. A file that would need unpickling is not
+    skipped: it stops the resume (:class:`agents.sb3_artefacts.PickleRefused`).
+    """
+    skipped = []
+    for steps, path in found:
+        try:
+            data = read_model_data(path)
+            venv = base_venv
+            if normalize:
+                stats = find_stats(path, trust_pickle, base_venv.observation_space.shape)
+                if stats is None:
+                    raise ArtefactError(
+                        f"checkpoint {path}: its VecNormalize statistics "
+                        f"{stats_path(path).name} are missing"
+                    )
+                venv = apply_vecnormalize_stats(stats, base_venv)
+            model = load_model(
+                path,
+                algo,
+                observation_space=venv.observation_space,
+                action_space=venv.action_space,
+                env=venv,
+                hp=hp,
+                policy=policy,
+                trust_pickle=trust_pickle,
+                tensorboard_log=tb,
+                data=data,
+            )
+            if not on_policy:
+                load_replay_buffer(replay_buffer_path(path), model.replay_buffer)
+        except PickleRefused:
+            raise
+        except ArtefactError as exc:
+            log.warning("resume: skipping checkpoint %d steps: %s", steps, exc)
+            skipped.append(str(exc))
+            continue
+        if skipped:
+            log.warning(
+                "resume: %d newer checkpoint(s) unusable (%s); resuming from %s (%d steps)",
+                len(skipped),
+                skipped[0],
+                path,
+                steps,
+            )
+        return model, venv
+    raise ArtefactError(
+        f"run folder {out}: no usable checkpoint (newest: {skipped[0]}); use --restart to start "
+        "afresh"
+    )
 
 
 def _has_progress_bar() -> bool:
@@ -280,6 +393,21 @@ def _save_run(model, folder: Path, suffix: str) -> None:
     if vn is not None:
         save_vecnormalize(vn, folder / f"vecnormalize{suffix}.json")
     save_model(model, folder / f"model{suffix}.zip")
+
+
+def _save_checkpoint(model, folder: Path, suffix: str) -> None:
+    """A checkpoint: the replay buffer (SAC/TD3) first, then statistics and model.
+
+    Only the newest :data:`agents.sb3_artefacts.KEEP_BUFFERS` checkpoints keep their buffer
+    (a full buffer is ``buffer_size x (2 obs + action + 3) x 4`` bytes, 100k SAC steps on this
+    env about 10 MB), so older checkpoints cannot be resumed from.
+    """
+    buffer = getattr(model, "replay_buffer", None)
+    if buffer is not None:
+        save_replay_buffer(buffer, folder / f"replay_buffer{suffix}.npz")
+    _save_run(model, folder, suffix)
+    if buffer is not None:
+        prune_replay_buffers(folder)
 
 
 class SB3Policy:

@@ -12,17 +12,27 @@ Nothing here unpickles user data by default:
   reads them, as SB3 2.9 does too).
 - ``run.json`` is plain JSON; the run folder carries :data:`wing_env.report.io.MARKER`.
 
+- SAC/TD3 replay buffers are ``.npz`` archives of plain arrays (``replay_buffer_<steps>_steps.npz``:
+  ``observations``, ``next_observations`` unless ``optimize_memory_usage``, ``actions``,
+  ``rewards``, ``dones``, ``timeouts``, ``pos``, ``full``, ``buffer_size``; only the filled rows),
+  loaded with ``np.load(allow_pickle=False)`` and checked against the model's buffer.
+- ``run.json`` records the settings that determine a run and their ``settings_sha256``
+  (:func:`run_settings_record`, :func:`check_run_settings`).
+
 Older runs (``vecnormalize*.pkl``, models with entries we cannot rebuild) need
 ``trust_pickle=True`` (``--trust-pickle``), which logs a warning naming what it trusts. Every
-corrupt, truncated or refused file raises :class:`wing_env.report.io.ArtefactError` (one line).
+corrupt, truncated or refused file raises :class:`wing_env.report.io.ArtefactError` (one line);
+a file refused because loading it would unpickle raises its subclass :class:`PickleRefused`.
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import logging
 import os
+import re
 import stat
 import zipfile
 from pathlib import Path
@@ -30,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from wing_env.config_core import ConfigError
 from wing_env.report.io import (
     MARKER,
     ArtefactError,
@@ -41,8 +52,18 @@ from wing_env.report.io import (
 )
 
 __all__ = [
+    "HASHED_SETTINGS",
     "RUN_ENTRIES",
+    "PickleRefused",
     "apply_vecnormalize_stats",
+    "check_run_settings",
+    "clear_run_folder",
+    "load_replay_buffer",
+    "prune_replay_buffers",
+    "replay_buffer_path",
+    "run_settings_record",
+    "save_replay_buffer",
+    "settings_sha256",
     "load_model",
     "load_vecnormalize_stats",
     "prepare_run_folder",
@@ -61,6 +82,29 @@ RUN_ENTRIES = ("run.json", "model.zip", "vecnormalize.json", "checkpoints", "eva
 _MAX_ZIP = 512 << 20  # uncompressed bytes of a model.zip
 _MAX_DATA = 16 << 20  # the zip's JSON "data" entry
 _MAX_JSON = 64 << 20  # statistics / run.json
+_MAX_BUFFER = 8 << 30  # bytes of a replay-buffer archive
+KEEP_BUFFERS = 2  # checkpoints that keep their replay buffer (the newest ones)
+
+# Files wing-env writes inside the run folder's sub-folders (``--restart`` removes only these).
+_OWNED_IN = {
+    "checkpoints": re.compile(
+        r"(model_\d+_steps\.zip|vecnormalize_\d+_steps\.json|replay_buffer_\d+_steps\.npz"
+        r"|\.(model|vecnormalize|replay_buffer)_\d+_steps\.\w+\..*\.tmp)"
+    ),
+    "eval": re.compile(r"evaluations\.npz|\.evaluations\.npz\..*\.tmp"),
+}
+_TB_RUN = re.compile(r"(PPO|SAC|TD3)_\d+")
+_TB_FILE = re.compile(r"events\.out\.tfevents\.[A-Za-z0-9._-]+")
+_TOP_OWNED = re.compile(
+    r"(run\.json|model\.zip|vecnormalize\.json|\.(run\.json|model\.zip|vecnormalize\.json)\..*\.tmp)"
+)
+
+
+class PickleRefused(ArtefactError):
+    """A file would need unpickling (running code) to load; refused without ``trust_pickle``.
+
+    Unlike a corrupt file it is not skipped when resuming: the user decides (``--trust-pickle``).
+    """
 
 
 def _first_line(exc: BaseException) -> str:
@@ -93,7 +137,7 @@ def _read_json(path: Path, what: str) -> Any:
     try:
         raw = path.read_bytes()
         if raw[:1] == b"\x80":  # pickle protocol >= 2
-            raise ArtefactError(f"{what} {path}: is a pickle, not JSON; refusing to unpickle it")
+            raise PickleRefused(f"{what} {path}: is a pickle, not JSON; refusing to unpickle it")
         return json.loads(raw.decode("utf-8"), parse_constant=_no_constants)
     except ArtefactError:
         raise
@@ -290,7 +334,7 @@ def apply_vecnormalize_stats(stats: dict, venv, *, training: bool = True):
 def load_legacy_vecnormalize(path: Path, trust_pickle: bool):
     """An older run's ``vecnormalize*.pkl`` (a pickle): only with ``trust_pickle``."""
     if not trust_pickle:
-        raise ArtefactError(
+        raise PickleRefused(
             f"VecNormalize statistics {path}: a pickle file (older wing-env run); unpickling can "
             "run arbitrary code: pass --trust-pickle only if you trust where it came from"
         )
@@ -374,7 +418,7 @@ def read_model_data(path: Path) -> dict[str, Any]:
                     try:
                         torch.load(io.BytesIO(zf.read(name)), map_location="cpu", weights_only=True)
                     except Exception as exc:  # torch raises many kinds on bad tensor files
-                        raise ArtefactError(
+                        raise PickleRefused(
                             f"{where}: entry {name} is not a plain tensor file, refused "
                             f"({_first_line(exc)})"
                         ) from None
@@ -459,7 +503,7 @@ def _custom_objects(
             objects["n_steps"] = 2
     if refused:
         if not trust_pickle:
-            raise ArtefactError(
+            raise PickleRefused(
                 f"{where}: entries {', '.join(sorted(refused))} are pickled objects; unpickling "
                 "can run arbitrary code: pass --trust-pickle only if you trust where it came from"
             )
@@ -534,3 +578,273 @@ def load_model(
         raise ArtefactError(
             f"{where}: does not load as a {algo} model for this env ({_first_line(exc)})"
         ) from None
+
+
+# --------------------------------------------------------------------------- run settings
+
+#: ``run.json`` keys that determine a run (and its learning curve); ``settings_sha256`` hashes
+#: them. ``checkpoint_freq`` is recorded but not hashed: it changes no result.
+HASHED_SETTINGS = (
+    "env_id",
+    "algo",
+    "scenario",
+    "seed",
+    "timesteps",
+    "n_envs",
+    "policy",
+    "normalize",
+    "hyperparameters",
+    "eval_episodes",
+    "eval_freq",
+)
+
+
+def _canonical(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def settings_sha256(settings: dict[str, Any]) -> str:
+    """SHA-256 (hex) of the canonical JSON of the :data:`HASHED_SETTINGS` of ``settings``."""
+    return hashlib.sha256(
+        _canonical({k: settings.get(k) for k in HASHED_SETTINGS}).encode()
+    ).hexdigest()
+
+
+def run_settings_record(settings: dict[str, Any]) -> dict[str, Any]:
+    """The ``run.json`` payload: the settings (JSON round-tripped) plus ``settings_sha256``."""
+    try:
+        plain = json.loads(_canonical(settings))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"run settings: not JSON-able ({_first_line(exc)})") from None
+    return {**plain, "settings_sha256": settings_sha256(plain)}
+
+
+def _flat(settings: dict[str, Any]) -> dict[str, Any]:
+    """Hashed settings with ``hyperparameters`` spread out (their names are unique)."""
+    out = {k: settings[k] for k in HASHED_SETTINGS if k in settings and k != "hyperparameters"}
+    hp = settings.get("hyperparameters")
+    if isinstance(hp, dict):
+        out.update(hp)
+    return out
+
+
+def _shown(value: Any) -> str:
+    if value is _UNSET:
+        return "(unset)"
+    text = value if isinstance(value, str) else _canonical(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+_UNSET = object()
+
+
+def check_run_settings(folder: Path, new: dict[str, Any], old: dict[str, Any] | None) -> None:
+    """Refuse (one line) to resume ``folder`` whose recorded settings ``old`` differ from ``new``.
+
+    ``new`` is a :func:`run_settings_record`. An older ``run.json`` without ``settings_sha256``
+    is compared on the keys it has (its hyperparameters were ``repr`` strings).
+
+    Raises
+    ------
+    ConfigError
+        Naming each differing key with its old and new value.
+    """
+    if old is None:
+        return
+    diffs = []
+    if "settings_sha256" in old:
+        if old["settings_sha256"] == new["settings_sha256"]:
+            return
+        a, b = _flat(old), _flat(new)
+        for key in [*a, *(k for k in b if k not in a)]:
+            va, vb = a.get(key, _UNSET), b.get(key, _UNSET)
+            if va is _UNSET or vb is _UNSET or _canonical(va) != _canonical(vb):
+                diffs.append(f"{key} {_shown(va)} -> {_shown(vb)}")
+        if not diffs:
+            diffs.append(
+                f"settings_sha256 {old['settings_sha256'][:12]}... -> "
+                f"{new['settings_sha256'][:12]}..."
+            )
+    else:  # older run.json: compare what it recorded
+        for key in HASHED_SETTINGS:
+            if key in old and key in new and key != "hyperparameters":
+                if _canonical(old[key]) != _canonical(new[key]):
+                    diffs.append(f"{key} {_shown(old[key])} -> {_shown(new[key])}")
+        ohp, nhp = old.get("hyperparameters"), new.get("hyperparameters", {})
+        if isinstance(ohp, dict):
+            for key, text in ohp.items():
+                if key in nhp and text != repr(nhp[key]):
+                    diffs.append(f"{key} {_shown(text)} -> {_shown(nhp[key])}")
+    if diffs:
+        raise ConfigError(
+            f"run folder {folder}: settings differ from the recorded run: {'; '.join(diffs)} "
+            "(use --restart to start afresh)"
+        )
+
+
+def clear_run_folder(folder: Path) -> list[Path]:
+    """Remove what wing-env wrote in a run folder (``--restart``); never anything else.
+
+    Only regular files are removed: the manifest's top-level files, and inside its
+    ``checkpoints/``, ``eval/`` and ``tb/`` folders the names wing-env (or SB3's tensorboard
+    logger) writes there; folders left empty are removed. A user's file stays.
+
+    Returns
+    -------
+    list of Path
+        The removed files.
+    """
+    owned = set(read_marker(folder) or ())
+    removed: list[Path] = []
+
+    def rm(p: Path) -> None:
+        try:
+            st = os.lstat(p)
+        except FileNotFoundError:
+            return
+        if stat.S_ISREG(st.st_mode):
+            p.unlink()
+            removed.append(p)
+
+    def rmdir_if_empty(p: Path) -> None:
+        try:
+            if stat.S_ISDIR(os.lstat(p).st_mode) and not any(os.scandir(p)):
+                p.rmdir()
+        except OSError:
+            pass
+
+    def entries(p: Path) -> list[os.DirEntry]:
+        try:
+            if not stat.S_ISDIR(os.lstat(p).st_mode):
+                return []
+            with os.scandir(p) as it:
+                return list(it)
+        except OSError:
+            return []
+
+    for name in sorted(owned):
+        p = folder / name
+        if name in _OWNED_IN:
+            for e in entries(p):
+                if _OWNED_IN[name].fullmatch(e.name):
+                    rm(Path(e.path))
+            rmdir_if_empty(p)
+        elif name == "tb":
+            for run in entries(p):
+                if _TB_RUN.fullmatch(run.name):
+                    for e in entries(Path(run.path)):
+                        if _TB_FILE.fullmatch(e.name):
+                            rm(Path(e.path))
+                    rmdir_if_empty(Path(run.path))
+            rmdir_if_empty(p)
+        elif _TOP_OWNED.fullmatch(name):
+            rm(p)
+    return removed
+
+
+# --------------------------------------------------------------------------- replay buffers
+
+
+def replay_buffer_path(model_path: Path) -> Path:
+    """``model_<steps>_steps.zip`` -> ``replay_buffer_<steps>_steps.npz`` next to it."""
+    name = model_path.name.replace("model", "replay_buffer", 1)
+    return model_path.with_name(name).with_suffix(".npz")
+
+
+_BUFFER_ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
+
+
+def save_replay_buffer(buffer, path: Path) -> None:
+    """An SB3 ``ReplayBuffer``'s filled rows as a plain ``.npz`` (no pickle), atomically.
+
+    The archive holds ``observations``, ``next_observations`` (absent with
+    ``optimize_memory_usage``), ``actions``, ``rewards``, ``dones``, ``timeouts`` (each
+    ``(rows, n_envs, ...)`` with ``rows = buffer_size if full else pos``), ``pos``, ``full`` and
+    ``buffer_size``. Its size is about that of the filled buffer (uncompressed):
+    ``rows * n_envs * (2 obs_dim + act_dim + 3) * 4`` bytes.
+    """
+    rows = buffer.buffer_size if buffer.full else buffer.pos
+    arrays = {
+        k: np.ascontiguousarray(getattr(buffer, k)[:rows])
+        for k in _BUFFER_ARRAYS
+        if getattr(buffer, k, None) is not None
+    }
+    arrays.update(
+        pos=np.int64(buffer.pos),
+        full=np.bool_(buffer.full),
+        buffer_size=np.int64(buffer.buffer_size),
+    )
+    bio = io.BytesIO()
+    np.savez(bio, **arrays)
+    atomic_write_bytes(path, bio.getvalue())
+
+
+def load_replay_buffer(path: Path, buffer) -> None:
+    """Check a :func:`save_replay_buffer` archive against ``buffer`` and copy it in.
+
+    Nothing is unpickled (``allow_pickle=False``); every array must have the buffer's dtype and
+    row shape, ``pos``/``full`` must fit ``buffer_size``, observations and rewards be finite.
+
+    Raises
+    ------
+    ArtefactError
+        Missing, corrupt, truncated, or not fitting the model's buffer (one line).
+    """
+    where = f"replay buffer {path}"
+    st = _regular_file(path, where, follow=False)
+    if st.st_size > _MAX_BUFFER:
+        raise ArtefactError(f"{where}: {st.st_size} bytes, more than {_MAX_BUFFER}")
+    expected = [k for k in _BUFFER_ARRAYS if getattr(buffer, k, None) is not None]
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            names = set(z.files)
+            need = {*expected, "pos", "full", "buffer_size"}
+            if names != need:
+                raise ArtefactError(
+                    f"{where}: arrays {sorted(names)}, expected {sorted(need)} (another buffer "
+                    "type?)"
+                )
+            meta = {k: z[k] for k in ("pos", "full", "buffer_size")}
+            arrays = {k: z[k] for k in expected}
+    except ArtefactError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+        raise ArtefactError(f"{where}: corrupt or truncated ({_first_line(exc)})") from None
+    for k, v in meta.items():
+        if v.shape != () or v.dtype.kind not in ("b" if k == "full" else "iu"):
+            raise ArtefactError(
+                f"{where}: {k}: expected a scalar {'bool' if k == 'full' else 'int'}"
+            )
+    size, pos, full = int(meta["buffer_size"]), int(meta["pos"]), bool(meta["full"])
+    if size != buffer.buffer_size:
+        raise ArtefactError(
+            f"{where}: buffer_size = {size}, the model's is {buffer.buffer_size} (another config?)"
+        )
+    if not 0 <= pos < size:
+        raise ArtefactError(f"{where}: pos = {pos}: allowed [0, {size})")
+    rows = size if full else pos
+    for k, a in arrays.items():
+        target = getattr(buffer, k)
+        if a.dtype != target.dtype or a.shape != (rows, *target.shape[1:]):
+            raise ArtefactError(
+                f"{where}: {k}: {a.dtype}{list(a.shape)}, expected "
+                f"{target.dtype}{[rows, *target.shape[1:]]} (trained on another env?)"
+            )
+        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+            raise ArtefactError(f"{where}: {k}: non-finite values")
+    for k, a in arrays.items():
+        getattr(buffer, k)[:rows] = a
+    buffer.pos, buffer.full = pos, full
+
+
+def prune_replay_buffers(folder: Path, keep: int = KEEP_BUFFERS) -> list[Path]:
+    """Remove all but the newest ``keep`` ``replay_buffer_<steps>_steps.npz`` of ``folder``."""
+    found = []
+    for p in folder.glob("replay_buffer_*_steps.npz"):
+        m = re.fullmatch(r"replay_buffer_(\d+)_steps\.npz", p.name)
+        if m and p.is_file() and not p.is_symlink():
+            found.append((int(m.group(1)), p))
+    old = [p for _, p in sorted(found, reverse=True)[keep:]]
+    for p in old:
+        p.unlink(missing_ok=True)
+    return old

@@ -471,6 +471,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         checkpoint_freq=args.checkpoint_freq,
         progress_bar=not args.no_progress,
         trust_pickle=args.trust_pickle,
+        restart=args.restart,
     )
     print(f"model written to {path}/model.zip")
     return 0
@@ -765,7 +766,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--out",
         type=_output_folder,
-        help="run folder (default runs/<algo>-<scenario>); resumed if present",
+        help="run folder (default runs/<algo>-<scenario>); resumed if present with the same "
+        "settings (see --restart)",
     )
     p.add_argument("--agent-config", metavar="FILE", help="rl-zoo3 style hyperparameter YAML")
     p.add_argument(
@@ -779,6 +781,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="env steps between checkpoints",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--restart",
+        action="store_true",
+        help="start afresh in --out (removes only the files wing-env wrote there) instead of "
+        "resuming; needed when the settings differ from the recorded run",
+    )
     _add_trust_option(p)
     p.set_defaults(func=cmd_train)
 
