@@ -49,9 +49,7 @@ def run(tmp_path_factory):
         timesteps=64,
         out=root / "run",
         config=cfg,
-        checkpoint_freq=32,
-        eval_episodes=1,
-        eval_freq=10**6,  # no evaluation episodes: only the artefacts matter here
+        checkpoint_freq=32,  # the CLI's evaluation defaults, so `wing-env train` resumes it
         progress_bar=False,
     )
     return out, cfg
@@ -226,7 +224,7 @@ def _make_legacy(folder):
 
 def test_older_run_resumes_only_with_the_opt_in(copy, run, capsys, caplog):
     _make_legacy(copy)
-    argv = ["train", "--out", str(copy), "--agent-config", str(run[1]), "--timesteps", "128"]
+    argv = ["train", "--out", str(copy), "--agent-config", str(run[1]), "--timesteps", "64"]
     argv += ["--no-progress"]
     assert main(argv) == 2
     err = capsys.readouterr().err
@@ -244,7 +242,7 @@ def test_crafted_checkpoint_is_refused_on_resume(copy, run, tmp_path, capsys):
     steps, ckpt = latest_checkpoint(copy)
     _rewrite_zip(ckpt, lambda d: d.update(evil=_payload(marker)))
     argv = ["train", "--out", str(copy), "--agent-config", str(run[1])]
-    argv += ["--timesteps", "128", "--no-progress"]
+    argv += ["--timesteps", "64", "--checkpoint-freq", "32", "--no-progress"]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "evil" in err and "Traceback" not in err
@@ -260,13 +258,35 @@ def test_crafted_checkpoint_is_refused_on_resume(copy, run, tmp_path, capsys):
     assert not marker.exists()
 
 
+def _killed_at_32(folder):
+    """What a run killed after its first checkpoint leaves (no 64-step checkpoint, no model)."""
+    for name in ("model_64_steps.zip", "vecnormalize_64_steps.json"):
+        (folder / "checkpoints" / name).unlink()
+    (folder / "model.zip").unlink()
+    (folder / "vecnormalize.json").unlink()
+
+
+def _resume(folder, cfg):
+    return train(
+        "ppo",
+        "gust",
+        0,
+        64,
+        folder,
+        config=cfg,
+        checkpoint_freq=32,
+        progress_bar=False,
+    )
+
+
 def test_resume_after_checks_still_works(copy, run):
-    before = latest_checkpoint(copy)[0]
-    train("ppo", "gust", 0, 128, copy, config=run[1], eval_freq=10**6, progress_bar=False)
+    _killed_at_32(copy)
+    assert latest_checkpoint(copy)[0] == 32
+    _resume(copy, run[1])
     from stable_baselines3 import PPO
 
     model = PPO.load(str(copy / "model.zip"))
-    assert before == 64 and model.num_timesteps == 128
+    assert model.num_timesteps == 64 and latest_checkpoint(copy)[0] == 64
 
 
 # --------------------------------------------------------------------------- corrupt files
@@ -343,19 +363,37 @@ def test_corrupt_files_are_one_line_errors(copy, case, capsys):
     assert err.count("\n") == 1 and "Traceback" not in err
 
 
-@pytest.mark.parametrize("case", ["truncated", "stats_truncated", "run_json"])
-def test_corrupt_checkpoint_or_run_json_on_resume(copy, run, case, capsys):
+@pytest.mark.parametrize("case", ["truncated", "stats_truncated"])
+def test_corrupt_newest_checkpoint_falls_back_to_the_previous(copy, run, case, caplog):
     steps, ckpt = latest_checkpoint(copy)
-    if case == "truncated":
-        _truncate(ckpt)
-    elif case == "stats_truncated":
-        _truncate(ckpt.with_name(f"vecnormalize_{steps}_steps.json"))
+    bad = ckpt if case == "truncated" else ckpt.with_name(f"vecnormalize_{steps}_steps.json")
+    _truncate(bad)
+    (copy / "model.zip").unlink()  # killed before the end
+    with caplog.at_level("WARNING"):
+        _resume(copy, run[1])
+    assert str(bad) in caplog.text and "resuming from" in caplog.text
+    assert "model_32_steps.zip (32 steps)" in caplog.text
+    from stable_baselines3 import PPO
+
+    assert PPO.load(str(copy / "model.zip")).num_timesteps == 64
+
+
+@pytest.mark.parametrize("case", ["all_truncated", "run_json"])
+def test_corrupt_checkpoints_or_run_json_on_resume(copy, run, case, capsys):
+    if case == "all_truncated":
+        for p in (copy / "checkpoints").glob("model_*.zip"):
+            _truncate(p)
     else:
         _truncate(copy / "run.json")
-    argv = ["train", "--out", str(copy), "--agent-config", str(run[1]), "--timesteps", "128"]
-    assert main([*argv, "--no-progress"]) == 2
+    argv = ["train", "--out", str(copy), "--agent-config", str(run[1]), "--timesteps", "64"]
+    argv += ["--checkpoint-freq", "32", "--no-progress"]
+    assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err
+    if case == "all_truncated":
+        assert "no usable checkpoint" in err and "--restart" in err
+        assert main([*argv, "--restart"]) == 0  # afresh
+        assert latest_checkpoint(copy)[0] == 64
 
 
 def test_train_refuses_a_users_folder(tmp_path, run, capsys):
