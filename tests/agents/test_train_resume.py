@@ -204,6 +204,9 @@ def test_short_runs_make_few_evaluations(tmp_path):
     assert eval_steps(10, 4096) == 4096  # never below one rollout
     assert eval_steps(300_000, 4096) == 61440  # about 5 per run, whole rollouts
     assert eval_steps(100, 1, eval_freq=7) == 7
-    out = train("ppo", "gust", 0, 10, tmp_path / "p", eval_episodes=1, progress_bar=False)
+    assert eval_steps(10, 1) == 2  # SAC/TD3 (train_freq 1, one env): 5 evaluations
+    assert eval_steps(100, 4, eval_freq=1) == 4
+    # `--timesteps 10` once ran 512 evaluations: now one per rollout at most
+    out = train("ppo", "gust", 0, 10, tmp_path / "p", n_envs=1, eval_episodes=1, progress_bar=False)
     with np.load(out / "eval" / "evaluations.npz", allow_pickle=False) as z:
-        assert len(z["timesteps"]) == 1  # one rollout (8 x 512 steps), one evaluation
+        assert list(z["timesteps"]) == [512]  # one rollout (n_steps 512), one evaluation
