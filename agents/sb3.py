@@ -4,12 +4,35 @@ Hyperparameters come from ``wing_env/configs/agents/<algo>.yaml`` in rl-zoo3's f
 env id with ``n_envs``, ``n_timesteps``, ``policy``, ``normalize`` and the algorithm's keyword
 arguments (``policy_kwargs`` as rl-zoo3's ``"dict(...)"`` string, parsed without eval).
 
-A run folder holds ``model.zip`` and ``vecnormalize.json`` (the final policy), ``checkpoints/``
-(``model_<steps>_steps.zip`` + ``vecnormalize_<steps>_steps.json``, written atomically), ``eval/``
-(EvalCallback logs on a fixed seeded evaluation set), ``tb/`` (tensorboard, when installed),
-``run.json`` (the resolved settings) and the manifest ``.wing-env-output.json``. Training resumes
-from the newest checkpoint. Nothing is unpickled when loading (``agents.sb3_artefacts``); older
-runs with ``vecnormalize*.pkl`` need ``trust_pickle=True``.
+Run folder (``runs/<algo>-<scenario>`` by default; one per algorithm, another algorithm's is
+refused)::
+
+    run.json                 the settings that determine the run + their settings_sha256
+    model.zip, vecnormalize.json          the final policy
+    checkpoints/model_<steps>_steps.zip, vecnormalize_<steps>_steps.json
+    checkpoints/replay_buffer_<steps>_steps.npz  SAC/TD3; only the newest 2 checkpoints
+    eval/evaluations.npz     EvalCallback log on a fixed seeded evaluation set
+    tb/                      tensorboard (when installed)
+    .wing-env-output.json    the manifest
+
+Every file is written atomically; nothing is unpickled when loading (``agents.sb3_artefacts``);
+older runs with ``vecnormalize*.pkl`` need ``trust_pickle=True``.
+
+Resume semantics (docs/reliability.md, "Training runs a benchmark can trust"):
+
+- A folder is resumed only with the settings its ``run.json`` records (hash
+  ``settings_sha256``); otherwise a one-line :class:`ConfigError` names each difference, and
+  ``restart=True`` (``--restart``) starts afresh, removing only the files wing-env wrote.
+- Resume starts from the newest usable checkpoint (model, statistics and replay buffer all
+  load); corrupt newer ones are skipped with a warning; none usable is a one-line error.
+- Checkpoints fall on rollout starts (after the update, all transitions stored). Restored
+  exactly: weights, optimiser state, VecNormalize statistics, step count and, for SAC/TD3, the
+  replay buffer. Not restored: episodes in progress (the training envs restart from the run's
+  seed) and the RNG streams (reseeded from it). So a resumed run equals an uninterrupted one in
+  expectation, not bit for bit: for PPO the learner state is complete, only the episode and RNG
+  streams restart; for SAC/TD3 also the exploration noise and minibatch draws.
+- ``eval/evaluations.npz`` is appended on resume, on the same grid of env steps; evaluations
+  happen at most once per rollout (about 5 per run by default).
 """
 
 from __future__ import annotations
@@ -267,6 +290,9 @@ def train(
         else:
             check_run_settings(out, settings, previous)
     start_run_folder(out, adopt=trust_pickle)
+    from wing_env.report.io import atomic_write_text
+
+    atomic_write_text(out / "run.json", json.dumps(settings, indent=2) + "\n")
     base_venv = _make_train_env(scenario, n_envs, seed)
     eval_env = VecMonitor(DummyVecEnv([lambda: make_env(scenario)]))  # same wrappers as venv
     if normalize:
@@ -306,9 +332,6 @@ def train(
             ),
         ]
     )
-    from wing_env.report.io import atomic_write_text
-
-    atomic_write_text(out / "run.json", json.dumps(settings, indent=2) + "\n")
     remaining = total - start
     if remaining > 0:
         model.learn(
