@@ -95,9 +95,7 @@ _OWNED_IN = {
 }
 _TB_RUN = re.compile(r"(PPO|SAC|TD3)_\d+")
 _TB_FILE = re.compile(r"events\.out\.tfevents\.[A-Za-z0-9._-]+")
-_TOP_OWNED = re.compile(
-    r"(run\.json|model\.zip|vecnormalize\.json|\.(run\.json|model\.zip|vecnormalize\.json)\..*\.tmp)"
-)
+_TOP_OWNED = re.compile(r"run\.json|model\.zip|vecnormalize\.json")
 
 
 class PickleRefused(ArtefactError):
