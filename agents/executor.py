@@ -41,7 +41,9 @@ class Progress:
             total=float(sum(weights)),
             desc=desc,
             unit="",
-            bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining} ETA {postfix}",
+            bar_format=(
+                "{desc}: {percentage:3.0f}%|{bar}| {postfix}, {elapsed} elapsed, ETA {remaining}"
+            ),
             mininterval=1.0,
             dynamic_ncols=True,
         )

@@ -31,7 +31,12 @@ def main() -> int:
     p.add_argument("--algo", required=True, choices=["ppo", "sac", "td3"])
     p.add_argument("--scenario", default="gust")
     p.add_argument("--trials", type=int, default=10)
-    p.add_argument("--timesteps", type=int, required=True, help="budget of every trial")
+    p.add_argument("--timesteps", type=int, help="budget of every trial")
+    p.add_argument(
+        "--from-record",
+        type=Path,
+        help="skip the search: ship the best trial of this study record (with --write-config)",
+    )
     p.add_argument("--episodes", type=int, default=10, help="objective episodes")
     p.add_argument("--sampler-seed", type=int, default=0)
     p.add_argument("--timeout-s", type=float, help="start no trial after this many seconds")
@@ -39,26 +44,39 @@ def main() -> int:
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "tuning")
     p.add_argument("--write-config", action="store_true", help="ship the best block")
     a = p.parse_args()
-    a.out.mkdir(parents=True, exist_ok=True)
-    record = a.out / f"{a.algo}-{a.scenario}.json"
+    if a.from_record is not None:
+        record = a.from_record
+        study = json.loads(record.read_text(encoding="utf-8"))
+        if study["algo"] != a.algo or study["scenario"] != a.scenario:
+            p.error(f"--from-record {record}: a {study['algo']} study on {study['scenario']}")
+        a.timesteps, a.episodes = study["timesteps"], len(study["objective"]["episode_seeds"])
+        a.trials, a.sampler_seed = len(study["trials"]), study["sampler"]["seed"]
+        a.timeout_s, a.first = study.get("timeout_s"), None
+        first = study.get("first_trial")
+        a.first = json.dumps(first, separators=(", ", ": ")) if first else None
+    else:
+        if a.timesteps is None:
+            p.error("--timesteps is required for a search")
+        a.out.mkdir(parents=True, exist_ok=True)
+        record = a.out / f"{a.algo}-{a.scenario}.json"
 
-    def save(study: dict) -> None:
-        record.write_text(json.dumps(study, indent=1) + "\n", encoding="utf-8")
+        def save(study: dict) -> None:
+            record.write_text(json.dumps(study, indent=1) + "\n", encoding="utf-8")
 
-    with threadpool_limits(1):
-        study = run_study(
-            a.algo,
-            a.scenario,
-            trials=a.trials,
-            timesteps=a.timesteps,
-            episodes=a.episodes,
-            sampler_seed=a.sampler_seed,
-            timeout_s=a.timeout_s,
-            first=json.loads(a.first) if a.first else None,
-            progress=lambda line: print(line, flush=True),
-            checkpoint=save,
-        )
-    save(study)
+        with threadpool_limits(1):
+            study = run_study(
+                a.algo,
+                a.scenario,
+                trials=a.trials,
+                timesteps=a.timesteps,
+                episodes=a.episodes,
+                sampler_seed=a.sampler_seed,
+                timeout_s=a.timeout_s,
+                first=json.loads(a.first) if a.first else None,
+                progress=lambda line: print(line, flush=True),
+                checkpoint=save,
+            )
+        save(study)
     best = study["best"]
     print(f"best {a.algo} trial {best['number']}: mean return {best['mean_return']:.4f}")
     if a.write_config:

@@ -1,4 +1,5 @@
 import json
+import math
 
 import numpy as np
 import pytest
@@ -127,7 +128,7 @@ def test_results_schema_records_and_seeds(bench):
     cf = st["clairvoyant_failures"]
     assert cf["count"] == len(cf["episode_seeds"]) and cf["share"] == cf["count"] / 2
     assert st["efficacy_episodes"] == 2 - cf["count"]
-    assert set(st["controllers"]["ppo"]["vs"]) == {"lqr"}  # mpc not run
+    assert set(st["controllers"]["ppo"]["vs"]) == {"lqr", "lqg"}  # mpc, lqr-fixed not run
     assert st["controllers"]["ppo"]["runs"] == 2
     curves = [c for c in data["learning_curves"] if c["controller"] == "ppo"]
     assert len(curves) == 2 and all(len(c["timesteps"]) >= 1 for c in curves)
@@ -194,6 +195,71 @@ def test_benchmark_results_are_byte_identical_for_the_same_seeds(bench, tmp_path
         runs_root=tmp_path / "runs2",
     )
     assert (again.parent / "results.json").read_bytes() == (folder / "results.json").read_bytes()
+
+
+def _results_without_resume_flags(path):
+    data = json.loads(path.read_text())
+    meta = data["metadata"]
+    for t in meta["training_runs"]:
+        for k in ("reused", "retrained_after_interruption", "resumed"):
+            t.pop(k)
+    meta.pop("any_training_resumed")
+    return data
+
+
+def test_published_policy_reproduces_its_records_with_evaluate(bench):
+    from agents.evaluate import evaluate
+
+    _, folder = bench
+    data = json.loads((folder / "results.json").read_text())
+    run = data["metadata"]["training_runs"][1]
+    policy = folder / run["policy"]
+    assert (policy / "policy.npz").is_file() and (policy / "policy.json").is_file()
+    seeds = data["metadata"]["seeds"]["episodes"]
+    got = evaluate(["ppo"], "gust", len(seeds), seeds[0], models={"ppo": str(policy)})
+    mine = [e for e in got["episodes"] if e["controller"] == "ppo"]
+    ref = [
+        e
+        for e in data["episodes"]
+        if e["controller"] == "ppo" and e["train_seed"] == run["train_seed"]
+    ]
+    assert len(mine) == len(ref) == len(seeds)
+    for a, b in zip(mine, ref):
+        assert a["train_seed"] == b["train_seed"] == run["train_seed"]
+        for k in a:
+            if isinstance(a[k], float) and math.isnan(a[k]):
+                assert math.isnan(b[k]), k
+            else:
+                assert a[k] == b[k], k
+
+
+def test_a_killed_benchmark_resumes_to_the_same_results(bench, tmp_path):
+    """Reuse finished runs and cached episodes; retrain an unfinished run from scratch."""
+    _, folder = bench
+    runs = folder.parent.parent / "runs"
+    kw = dict(
+        quick=True,
+        scenarios=("gust",),
+        episodes=2,
+        timesteps=256,
+        controllers=CONTROLLERS,
+        runs_root=runs,
+    )
+    unfinished = runs / f"ppo-gust-seed{registry.TRAIN_SEED_STRIDE}"
+    (unfinished / "model.zip").unlink()  # as if killed before the final save
+    for f in (runs / "episodes").glob("gust-lqr-*.json"):
+        f.unlink()  # an evaluation chunk that had not finished
+    again = run_benchmark("t", out_root=tmp_path / "resumed", **kw)
+    meta = json.loads((again.parent / "results.json").read_text())["metadata"]
+    flags = {
+        t["train_seed"]: (t["reused"], t["retrained_after_interruption"])
+        for t in meta["training_runs"]
+    }
+    assert flags == {0: (True, False), registry.TRAIN_SEED_STRIDE: (False, True)}
+    assert meta["any_training_resumed"] is True
+    assert _results_without_resume_flags(again.parent / "results.json") == (
+        _results_without_resume_flags(folder / "results.json")
+    )
 
 
 def test_report_renders_in_headless_chromium(bench, tmp_path):

@@ -1,0 +1,66 @@
+"""The committed standard run: its published policies reproduce its records (slow)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from agents.evaluate import evaluate  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2] / "results" / "standard"
+RESULTS = ROOT / "results.json"
+
+pytestmark = pytest.mark.skipif(not RESULTS.is_file(), reason="no committed standard run")
+
+
+def _runs():
+    if not RESULTS.is_file():
+        return []
+    data = json.loads(RESULTS.read_text())
+    runs = data["metadata"]["training_runs"]
+    first = {}
+    for r in runs:  # one training run per algorithm
+        first.setdefault(r["algo"], r)
+    return list(first.values())
+
+
+def test_the_standard_run_meets_its_own_contract():
+    data = json.loads(RESULTS.read_text())
+    meta = data["metadata"]
+    runs = meta["training_runs"]
+    algos = {r["algo"] for r in runs}
+    assert algos == {"ppo", "sac", "td3"}
+    for algo in algos:
+        for sc in data["scenarios"]:
+            seeds = {r["train_seed"] for r in runs if r["algo"] == algo and r["scenario"] == sc}
+            assert len(seeds) >= 5, (algo, sc)
+    for r in runs:
+        assert (ROOT / r["policy"] / "policy.npz").is_file()
+    assert data["targets"], "the targets are reported"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("run", _runs(), ids=lambda r: f"{r['algo']}-{r['scenario']}")
+def test_a_committed_policy_reproduces_its_records(run):
+    data = json.loads(RESULTS.read_text())
+    seeds = data["metadata"]["seeds"]["episodes"][:5]
+    algo, sc = run["algo"], run["scenario"]
+    got = evaluate([algo], sc, len(seeds), seeds[0], models={algo: str(ROOT / run["policy"])})
+    mine = [e for e in got["episodes"] if e["controller"] == algo]
+    ref = {
+        e["episode_seed"]: e
+        for e in data["episodes"]
+        if e["scenario"] == sc and e["controller"] == algo and e["train_seed"] == run["train_seed"]
+    }
+    for e in mine:
+        b = ref[e["episode_seed"]]
+        for k, v in e.items():
+            if isinstance(v, float) and math.isnan(v):
+                assert math.isnan(b[k]), k
+            else:
+                assert v == b[k], k
