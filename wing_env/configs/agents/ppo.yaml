@@ -1,15 +1,18 @@
-# PPO hyperparameters in rl-zoo3's format (one block per env id). Units: steps.
+# PPO hyperparameters in rl-zoo3's format (one block per env id).
+# Best of 7 Optuna TPE trials on scenario gust (trial 3, mean return -294.4690 over 10 tuning episodes).
+# Every trial: docs/tuning/ppo-gust.json. Regenerate: python scripts/tune_agents.py --algo ppo --scenario gust --trials 7 --timesteps 60000 --episodes 10 --sampler-seed 0 --timeout-s 1500 --first '{"n_steps": 512, "batch_size": 256, "n_epochs": 10, "gamma": 0.99, "gae_lambda": 0.95, "learning_rate": 0.0003, "clip_range": 0.2, "width": 64, "log_std_init": -1.0}' --write-config
+# Units: steps. Seeds: the tuning range of agents/registry.py only.
 wing_env/GustAlleviation-v1:
   n_envs: 8
-  n_timesteps: !!float 3e5
-  policy: MlpPolicy
-  normalize: true          # VecNormalize (observations and rewards), saved with checkpoints
-  n_steps: 512
-  batch_size: 256
+  n_timesteps: !!float 60000.0
+  policy: "MlpPolicy"
+  normalize: true
+  n_steps: 128
+  batch_size: 128
   n_epochs: 10
-  gamma: 0.99
-  gae_lambda: 0.95
-  learning_rate: !!float 3e-4
-  clip_range: 0.2
-  ent_coef: 0.0
-  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
+  gamma: !!float 0.99
+  gae_lambda: !!float 0.95
+  learning_rate: !!float 0.0009219772166898655
+  clip_range: !!float 0.2
+  ent_coef: !!float 0.0
+  policy_kwargs: "dict(net_arch=[32, 32], log_std_init=-1.187)"

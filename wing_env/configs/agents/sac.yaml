@@ -1,15 +1,18 @@
-# SAC hyperparameters in rl-zoo3's format (one block per env id). Units: steps.
+# SAC hyperparameters in rl-zoo3's format (one block per env id).
+# Best of 5 Optuna TPE trials on scenario gust (trial 1, mean return -242.7247 over 10 tuning episodes).
+# Every trial: docs/tuning/sac-gust.json. Regenerate: python scripts/tune_agents.py --algo sac --scenario gust --trials 5 --timesteps 25000 --episodes 10 --sampler-seed 0 --timeout-s 1500 --first '{"learning_starts": 500, "batch_size": 256, "gamma": 0.99, "tau": 0.005, "learning_rate": 0.0003, "width": 64}' --write-config
+# Units: steps. Seeds: the tuning range of agents/registry.py only.
 wing_env/GustAlleviation-v1:
-  n_envs: 1
-  n_timesteps: !!float 1e5
-  policy: MlpPolicy
+  n_envs: 8
+  n_timesteps: !!float 25000.0
+  policy: "MlpPolicy"
   normalize: true
-  learning_rate: !!float 3e-4
   buffer_size: 100000
-  learning_starts: 1000
-  batch_size: 256
-  gamma: 0.99
-  tau: 0.005
+  learning_starts: 2000
+  batch_size: 128
+  gamma: !!float 0.98
+  tau: !!float 0.01
+  learning_rate: !!float 0.0014773176334293555
   train_freq: 1
   gradient_steps: 1
   policy_kwargs: "dict(net_arch=[64, 64])"

@@ -1,16 +1,20 @@
-# TD3 hyperparameters in rl-zoo3's format (one block per env id). Units: steps.
+# TD3 hyperparameters in rl-zoo3's format (one block per env id).
+# Best of 7 Optuna TPE trials on scenario gust (trial 4, mean return -221.5224 over 10 tuning episodes).
+# Every trial: docs/tuning/td3-gust.json. Regenerate: python scripts/tune_agents.py --algo td3 --scenario gust --trials 7 --timesteps 25000 --episodes 10 --sampler-seed 0 --timeout-s 1500 --first '{"learning_starts": 500, "batch_size": 256, "gamma": 0.99, "tau": 0.005, "learning_rate": 0.001, "width": 64, "noise_std": 0.1}' --write-config
+# Units: steps. Seeds: the tuning range of agents/registry.py only.
 wing_env/GustAlleviation-v1:
-  n_envs: 1
-  n_timesteps: !!float 1e5
-  policy: MlpPolicy
+  n_envs: 8
+  n_timesteps: !!float 25000.0
+  policy: "MlpPolicy"
   normalize: true
-  learning_rate: !!float 1e-3
   buffer_size: 100000
-  learning_starts: 1000
+  learning_starts: 2000
   batch_size: 256
-  gamma: 0.99
+  gamma: !!float 0.98
+  tau: !!float 0.005
+  learning_rate: !!float 0.00014555846498659253
   train_freq: 1
   gradient_steps: 1
-  noise_type: normal
-  noise_std: 0.1
-  policy_kwargs: "dict(net_arch=[64, 64])"
+  policy_kwargs: "dict(net_arch=[32, 32])"
+  noise_type: "normal"
+  noise_std: !!float 0.2
