@@ -348,6 +348,9 @@ class SB3Policy:
             self._clip = stats["clip_obs"]
             self._eps = stats["epsilon"]
         self.deterministic = deterministic
+        # evaluation only: the policy stays in eval mode (SB3's predict() switches it at every
+        # call, a recursive module walk that costs more than the forward pass of a small MLP)
+        self.model.policy.set_training_mode(False)
 
     def reset(self, seed: int | None = None, info: dict[str, Any] | None = None) -> None:
         """Stateless policy: nothing to reset."""
@@ -360,5 +363,25 @@ class SB3Policy:
         o = np.asarray(obs, dtype=np.float64)
         if self._mean is not None:
             o = np.clip((o - self._mean) / np.sqrt(self._var + self._eps), -self._clip, self._clip)
-        action, _ = self.model.predict(o.astype(np.float32), deterministic=self.deterministic)
-        return np.clip(np.asarray(action, dtype=np.float32).reshape(1), -1.0, 1.0)
+        return np.clip(self._predict(o.astype(np.float32)).reshape(1), -1.0, 1.0)
+
+    def _predict(self, obs: np.ndarray) -> np.ndarray:
+        """``model.predict(obs, deterministic)`` without its per-call overhead (same numbers).
+
+        The same steps as ``stable_baselines3.common.policies.BasePolicy.predict`` for a Box
+        observation and action space: the policy's ``_predict`` under ``no_grad``, then
+        unscaling (squashed policies) or clipping to the action space.
+        """
+        import torch
+
+        policy = self.model.policy
+        with torch.no_grad():
+            t = torch.as_tensor(obs.reshape(1, -1)).to(policy.device)
+            a = policy._predict(t, deterministic=self.deterministic).cpu().numpy()
+        space = policy.action_space
+        a = a.reshape((-1, *space.shape))
+        if policy.squash_output:
+            a = policy.unscale_action(a)
+        else:
+            a = np.clip(a, space.low, space.high)
+        return np.asarray(a[0], dtype=np.float32)

@@ -115,3 +115,16 @@ def test_rl_zoo3_trains_and_saves_with_the_shipped_config(algo, tmp_path):
     obs, _ = make_env("gust").reset(seed=0)
     action, _ = policy.predict(obs, deterministic=True)
     assert action.shape == (1,) and np.all(np.abs(action) <= 1.0)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_policy_fast_path_matches_sb3_predict(algo, tmp_path):
+    out = train(
+        algo, "gust", seed=2, timesteps=128, out=tmp_path / algo, n_envs=1, progress_bar=False
+    )
+    pol = SB3Policy(out, algo=algo)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        obs = (3.0 * rng.standard_normal(pol.model.observation_space.shape)).astype(np.float32)
+        ref, _ = pol.model.predict(obs, deterministic=True)
+        np.testing.assert_array_equal(pol._predict(obs), np.asarray(ref, dtype=np.float32))
