@@ -23,10 +23,29 @@ __all__ = [
 ]
 
 
-def save_figure(fig, path: str | Path) -> Path:
-    """Render a figure to PNG in memory and write it atomically; closes the figure."""
+BENCH_DPI = 100  # dots per inch of the benchmark report's figures
+
+
+def save_figure(fig, path: str | Path, dpi: int = 110, crop: bool | None = None) -> Path:
+    """Render a figure to PNG in memory and write it atomically; closes the figure.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (closed afterwards).
+    path : str or Path
+        PNG file.
+    dpi : int
+        Resolution [dots per inch].
+    crop : bool, optional
+        Crop to the content (``bbox_inches="tight"``, one extra draw of the figure). Default:
+        only a figure without a layout engine; one whose caller set its margins
+        (``fig.subplots_adjust``) passes False and is drawn once.
+    """
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    if crop is None:
+        crop = fig.get_layout_engine() is None
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight" if crop else None)
     plt.close(fig)
     return atomic_write_bytes(path, buf.getvalue())
 
@@ -128,7 +147,8 @@ def plot_indicial_fits(
 
 def plot_benchmark_histories(histories: list[dict], path: str | Path, title: str) -> Path:
     """Tip deflection [m], tip twist [rad] and control moment [N m/m] of several controllers."""
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True, layout="constrained")
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
+    fig.subplots_adjust(left=0.11, right=0.98, bottom=0.07, top=0.95, hspace=0.12)
     keys = (
         ("tip_deflection", "tip deflection [m]"),
         ("tip_twist", "tip twist [rad]"),
@@ -143,7 +163,7 @@ def plot_benchmark_histories(histories: list[dict], path: str | Path, title: str
     axes[0].legend(fontsize=8, ncol=3)
     axes[0].set_title(title, fontsize=10)
     axes[-1].set_xlabel("time [s]")
-    return save_figure(fig, path)
+    return save_figure(fig, path, BENCH_DPI, crop=False)
 
 
 def plot_benchmark_bars(
@@ -152,11 +172,11 @@ def plot_benchmark_bars(
     """Bar charts (mean, 95 % CI error bars) of several metrics for one scenario."""
     n = len(metrics)
     cols = 3
-    fig, axes = plt.subplots(
-        (n + cols - 1) // cols,
-        cols,
-        figsize=(12, 3.4 * ((n + cols - 1) // cols)),
-        layout="constrained",
+    rows_ = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows_, cols, figsize=(12, 3.4 * rows_), squeeze=False)
+    h = 3.4 * rows_  # figure height [in]: margins of fixed size in inches
+    fig.subplots_adjust(
+        left=0.06, right=0.99, bottom=0.85 / h, top=1 - 0.55 / h, hspace=0.6, wspace=0.22
     )
     x = np.arange(len(controllers))
     for ax, (metric, label) in zip(np.ravel(axes), metrics):
@@ -181,7 +201,7 @@ def plot_benchmark_bars(
     for ax in np.ravel(axes)[n:]:
         ax.set_visible(False)
     fig.suptitle(f"{scenario}: mean and 95 % bootstrap CI", fontsize=10)
-    return save_figure(fig, path)
+    return save_figure(fig, path, BENCH_DPI, crop=False)
 
 
 def plot_paired_differences(stats: dict, path: str | Path, scenario: str) -> Path | None:
@@ -218,13 +238,14 @@ def plot_paired_differences(stats: dict, path: str | Path, scenario: str) -> Pat
         ax.set_xlabel(f"efficacy − efficacy of {ref} (per episode)")
         ax.grid(alpha=0.3, axis="x")
         ax.set_title(f"{scenario}: paired differences vs {ref}", fontsize=10)
-    return save_figure(fig, path)
+    return save_figure(fig, path, BENCH_DPI)
 
 
 def plot_performance_profiles(stats: dict, path: str | Path, scenario: str) -> Path:
     """Performance profiles of efficacy: fraction of runs x episodes with efficacy > tau."""
     taus = np.asarray(stats["profile_taus"])
-    fig, ax = plt.subplots(figsize=(7, 4.2), layout="constrained")
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.12, top=0.93)
     for c, p in stats["profiles"].items():
         (line,) = ax.plot(taus, p["profile"], lw=1.3, label=c)
         ax.fill_between(taus, p["low"], p["high"], color=line.get_color(), alpha=0.2, lw=0)
@@ -234,7 +255,7 @@ def plot_performance_profiles(stats: dict, path: str | Path, scenario: str) -> P
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(f"{scenario}: performance profile (n = {stats['efficacy_episodes']})", fontsize=10)
-    return save_figure(fig, path)
+    return save_figure(fig, path, BENCH_DPI, crop=False)
 
 
 def plot_learning_curves(curves: list[dict], path: str | Path, scenario: str) -> Path:
@@ -247,7 +268,8 @@ def plot_learning_curves(curves: list[dict], path: str | Path, scenario: str) ->
     """
     from agents.evaluate import bootstrap_ci
 
-    fig, ax = plt.subplots(figsize=(7, 4.2), layout="constrained")
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig.subplots_adjust(left=0.13, right=0.98, bottom=0.12, top=0.93)
     for algo in sorted({c["controller"] for c in curves}):
         runs = [c for c in curves if c["controller"] == algo]
         n = min(len(c["timesteps"]) for c in runs)
@@ -263,4 +285,4 @@ def plot_learning_curves(curves: list[dict], path: str | Path, scenario: str) ->
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(f"{scenario}: learning curves", fontsize=10)
-    return save_figure(fig, path)
+    return save_figure(fig, path, BENCH_DPI, crop=False)
