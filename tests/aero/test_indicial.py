@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -332,14 +331,38 @@ def test_fits_work_across_mach_range(mach):
         assert fit.max_abs_error < 0.1 * initial_value("Phi_c", mach)
 
 
-def test_cold_fits_are_fast():
+def test_cold_fits_converge_in_a_bounded_number_of_evaluations(monkeypatch):
+    """What keeps a cold fit cheap (~1 ms): few residual and Jacobian evaluations.
+
+    The speed itself is printed by ``scripts/bench_model.py`` (cold fit / reference ratio).
+    Counted per cold fit, including the lower-order fits that seed its starts; measured at most
+    106 residuals and 73 Jacobians on this grid, so twice the budget of the starts and rounds
+    fails the test.
+    """
+    from wing_env.aero import indicial
+
+    counts = {"residual": 0, "jacobian": 0}
+    residual, jacobian = indicial._VarPro.residual, indicial._VarPro.jacobian
+
+    def counted_residual(self, u):
+        counts["residual"] += 1
+        return residual(self, u)
+
+    def counted_jacobian(self, u):
+        counts["jacobian"] += 1
+        return jacobian(self, u)
+
+    monkeypatch.setattr(indicial._VarPro, "residual", counted_residual)
+    monkeypatch.setattr(indicial._VarPro, "jacobian", counted_jacobian)
     machs = np.linspace(1.2, 8.0, 8) + 0.0123  # not used elsewhere: really cold
-    start = time.perf_counter()
     for mach in machs:
         for name in DISTINCT_FIT_NAMES:
-            fit_indicial(name, float(mach))
-    per_fit = (time.perf_counter() - start) / (machs.size * len(DISTINCT_FIT_NAMES))
-    assert per_fit < 0.02  # ~1 ms expected; generous for slow CI machines
+            counts.update(residual=0, jacobian=0)
+            fit = fit_indicial(name, float(mach))
+            assert 0 < counts["residual"] <= 150, (name, mach, counts)
+            assert 0 < counts["jacobian"] <= 110, (name, mach, counts)
+            _check_constraints(fit, name, float(mach))
+            assert np.isfinite(fit.max_abs_error)  # accuracy: test_fits_constraints_and_accuracy
 
 
 @pytest.mark.parametrize("names", [("Phi_c", "Phi_cM"), ("Phi_cq", "Phi_cMq"), ("psi_c", "psi_cM")])
