@@ -526,6 +526,15 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def quick_workers(quick: bool) -> int:
+    """Default ``--workers`` of ``wing-env benchmark``: 2 for ``--quick`` (1 on a 1-CPU machine).
+
+    Results are in task order and every task seeds its own episodes and training runs
+    (one BLAS / torch thread each), so the worker count changes the wall time, not the numbers.
+    """
+    return min(2, os.cpu_count() or 1) if quick else 1
+
+
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """Controllers x scenarios x seeds -> reports/<name>/."""
     from agents.benchmark import run_benchmark
@@ -548,7 +557,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         train_seeds=args.train_seeds,
         seed=args.seed,
         backend=args.backend,
-        workers=args.workers,
+        workers=args.workers if args.workers is not None else quick_workers(args.quick),
         out_root=args.out,
         overwrite=args.overwrite,
     )
@@ -833,7 +842,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="training runs per learned controller (default: preset)",
     )
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="executor")
-    p.add_argument("--workers", type=_number("int", 1, 1024), default=1, help="worker processes")
+    p.add_argument(
+        "--workers",
+        type=_number("int", 1, 1024),
+        default=None,
+        help="worker processes (default: 1; with --quick, min(2, CPU count): the same numbers "
+        "on any number of workers)",
+    )
     _add_overwrite_option(p)
     p.set_defaults(func=cmd_benchmark)
 
