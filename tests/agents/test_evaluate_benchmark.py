@@ -182,6 +182,10 @@ def test_benchmark_rejects_unavailable_and_bad_settings(tmp_path):
 
 
 def test_benchmark_results_are_byte_identical_for_the_same_seeds(bench, tmp_path):
+    """Same seeds, 2 worker processes instead of in-process: the same file but the command line.
+
+    (``wing-env benchmark --quick`` defaults to 2 workers: its numbers are those of 1 worker.)
+    """
     _, folder = bench
     again = run_benchmark(
         "t",
@@ -192,8 +196,13 @@ def test_benchmark_results_are_byte_identical_for_the_same_seeds(bench, tmp_path
         controllers=CONTROLLERS,
         out_root=tmp_path / "again",
         runs_root=tmp_path / "runs2",
+        workers=2,
     )
-    assert (again.parent / "results.json").read_bytes() == (folder / "results.json").read_bytes()
+    one = (folder / "results.json").read_text()
+    two = (again.parent / "results.json").read_text()
+    command = json.loads(one)["command"]
+    assert json.loads(two)["command"] == command + " --workers 2"
+    assert two.replace(command + " --workers 2", command, 1) == one
 
 
 def test_report_renders_in_headless_chromium(bench, tmp_path):
