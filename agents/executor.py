@@ -8,6 +8,7 @@ this class of machine).
 from __future__ import annotations
 
 import os
+import weakref
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
@@ -35,12 +36,20 @@ class LocalExecutor:
     ----------
     workers : int or None
         Number of processes; None = ``os.cpu_count()``; 1 = in-process.
+
+    Notes
+    -----
+    The pool is started at the first parallel ``map`` and kept for the next ones (a worker
+    imports torch, SB3 and the env once, not once per map); :meth:`close` or garbage collection
+    of the executor shuts it down.
     """
 
     def __init__(self, workers: int | None = 1) -> None:
         if workers is not None and workers < 1:
             raise ConfigError(f"workers = {workers}: must be >= 1")
         self.workers = workers or os.cpu_count() or 1
+        self._pool: ProcessPoolExecutor | None = None
+        self._finalizer: weakref.finalize | None = None
 
     def map(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> list[Any]:
         """Results of fn(task) in task order."""
@@ -49,8 +58,20 @@ class LocalExecutor:
 
             with threadpool_limits(1):
                 return [fn(t) for t in tasks]
-        with ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker) as pool:
-            return list(pool.map(_call, [(fn, t) for t in tasks], chunksize=4))
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker)
+            self._finalizer = weakref.finalize(self, self._pool.shutdown)
+        try:
+            return list(self._pool.map(_call, [(fn, t) for t in tasks], chunksize=4))
+        except BaseException:
+            self.close()  # a failed task or a broken pool: the next map starts a fresh one
+            raise
+
+    def close(self) -> None:
+        """Shut the worker processes down (a later ``map`` starts new ones)."""
+        if self._finalizer is not None:
+            self._finalizer()
+        self._pool = self._finalizer = None
 
 
 class RayExecutor:

@@ -13,6 +13,27 @@ def test_local_executor_keeps_order():
     assert LocalExecutor(2).map(_square, list(range(10))) == [i * i for i in range(10)]
     with pytest.raises(ValueError, match="workers"):
         LocalExecutor(0)
+
+
+def _pid(_):
+    import os
+
+    return os.getpid()
+
+
+def _fail(x):
+    raise KeyError(x)
+
+
+def test_local_executor_reuses_its_worker_processes():
+    ex = LocalExecutor(2)
+    first = set(ex.map(_pid, range(8)))
+    assert set(ex.map(_pid, range(8))) <= first  # the same processes: one import per worker
+    with pytest.raises(KeyError):
+        ex.map(_fail, [1, 2])
+    assert ex.map(_square, [2, 3]) == [4, 9]  # a fresh pool after the failure
+    ex.close()
+    ex.close()
     with pytest.raises(ValueError, match="backend"):
         make_executor("dask")
 
