@@ -9,6 +9,7 @@ stderr (tqdm) whose ETA weighs each task by its expected cost (e.g. its training
 from __future__ import annotations
 
 import os
+import weakref
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
@@ -85,12 +86,20 @@ class LocalExecutor:
     ----------
     workers : int or None
         Number of processes; None = ``os.cpu_count()``; 1 = in-process.
+
+    Notes
+    -----
+    The pool is started at the first parallel ``map`` and kept for the next ones (a worker
+    imports torch, SB3 and the env once, not once per map); :meth:`close` or garbage collection
+    of the executor shuts it down.
     """
 
     def __init__(self, workers: int | None = 1) -> None:
         if workers is not None and workers < 1:
             raise ConfigError(f"workers = {workers}: must be >= 1")
         self.workers = workers or os.cpu_count() or 1
+        self._pool: ProcessPoolExecutor | None = None
+        self._finalizer: weakref.finalize | None = None
 
     def map(
         self,
@@ -113,16 +122,28 @@ class LocalExecutor:
                         out.append(fn(t))
                         bar.update(wt)
                 return out
+            if self._pool is None:
+                self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker)
+                self._finalizer = weakref.finalize(self, self._pool.shutdown)
             results: list[Any] = [None] * len(tasks)
-            with ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker) as pool:
-                futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
+            try:
+                futures = {self._pool.submit(fn, t): i for i, t in enumerate(tasks)}
                 for fut in as_completed(futures):
                     i = futures[fut]
                     results[i] = fut.result()
                     bar.update(w[i])
+            except BaseException:
+                self.close()  # a failed task or a broken pool: the next map starts a fresh one
+                raise
             return results
         finally:
             bar.close()
+
+    def close(self) -> None:
+        """Shut the worker processes down (a later ``map`` starts new ones)."""
+        if self._finalizer is not None:
+            self._finalizer()
+        self._pool = self._finalizer = None
 
 
 class RayExecutor:

@@ -553,6 +553,15 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def quick_workers(quick: bool) -> int:
+    """Default ``--workers`` of ``wing-env benchmark``: 2 for ``--quick`` (1 on a 1-CPU machine).
+
+    Results are in task order and every task seeds its own episodes and training runs
+    (one BLAS / torch thread each), so the worker count changes the wall time, not the numbers.
+    """
+    return min(2, os.cpu_count() or 1) if quick else 1
+
+
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """Controllers x scenarios x seeds -> reports/<name>/."""
     from agents.benchmark import run_benchmark
@@ -575,7 +584,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         train_seeds=args.train_seeds,
         seed=args.seed,
         backend=args.backend,
-        workers=args.workers,
+        workers=args.workers if args.workers is not None or not args.quick else quick_workers(True),
         out_root=args.out,
         overwrite=args.overwrite,
     )
@@ -892,7 +901,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--workers",
         type=_number("int", 1, 1024),
-        help="worker processes (default: the preset's; standard: one per core)",
+        help="worker processes (default: the preset's: --quick min(2, CPU count), --name "
+        "standard one per core, otherwise 1; the numbers do not depend on it)",
     )
     _add_overwrite_option(p)
     p.set_defaults(func=cmd_benchmark)
