@@ -43,7 +43,7 @@ class Progress:
             desc=desc,
             unit="",
             bar_format=(
-                "{desc}: {percentage:3.0f}%|{bar}| {postfix}, {elapsed} elapsed, ETA {remaining}"
+                "{desc}: {percentage:3.0f}%|{bar}| {elapsed} elapsed, ETA {remaining}{postfix}"
             ),
             mininterval=1.0,
             dynamic_ncols=True,
