@@ -21,18 +21,11 @@ from gymnasium import spaces
 
 from wing_env.config import ConfigError, WingConfig, load_config
 from wing_env.envs.actuator import ActuatorAuthority, parse_command, rate_limited
-from wing_env.envs.events import (
-    Event,
-    NWave,
-    SharpEdgedGust,
-    Turbulence,
-    on_grid,
-    realise,
-    sample_schedule,
-)
+from wing_env.envs.episode import EpisodeBuffer, check_events
+from wing_env.envs.events import Event, realise, sample_schedule
 from wing_env.envs.render import WingFigure, span_fields
 from wing_env.envs.scenario import ScenarioConfig, load_scenario
-from wing_env.envs.tables import SENSORS, BatchSpec, StepTable, build_tables, grid_indices
+from wing_env.envs.tables import SENSORS, BatchSpec, build_tables, grid_indices
 from wing_env.model.augment import (
     DISTURBANCE_NAMES,
     EnvPlant,
@@ -59,34 +52,6 @@ OBS_MODES = ("sensors", "full")
 PENALTY_MODES = ("episode", "remaining")
 RENDER_MODES = ("rgb_array",)
 RESET_OPTIONS = ("events", "mach", "state")
-
-
-class _Buffer:
-    """The episode's rows z_k = [x_k, a_k, d_k, 1, noise_k], k = 0..n_steps, and views."""
-
-    def __init__(self, n_steps: int, table: StepTable) -> None:
-        Z = np.zeros((n_steps + 1, table.width))
-        Z[:, table.layout.one] = 1.0
-        self._setup(Z, table.n, False, False)
-
-    def _setup(self, Z: np.ndarray, n: int, gust_written: bool, blast_written: bool) -> None:
-        self.Z = Z
-        self.n = n
-        self.rows = list(Z)  # views of Z (rebuilt on copy and unpickling)
-        self.xs = [r[:n] for r in self.rows]
-        self.gust_written = gust_written
-        self.blast_written = blast_written
-
-    def __getstate__(self) -> dict[str, Any]:
-        return {
-            "Z": self.Z,
-            "n": self.n,
-            "gust_written": self.gust_written,
-            "blast_written": self.blast_written,
-        }
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self._setup(np.array(state["Z"]), state["n"], state["gust_written"], state["blast_written"])
 
 
 # --- the environment ------------------------------------------------------------------------
@@ -338,7 +303,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         )
         self.mach_grid, tables = build_tables(cfg, sc, obs_mode, self._limit)
         self._tables = tables
-        self._buffers: dict[int, _Buffer] = {}
+        self._buffers: dict[int, EpisodeBuffer] = {}
         bound = sc.observation.bound
         self._bound = float(bound)
         self.observation_space = spaces.Box(
@@ -478,7 +443,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         self.__dict__.update(state)
         self._alias(self._buffers[self._tab.width])
 
-    def _alias(self, buf: _Buffer) -> None:
+    def _alias(self, buf: EpisodeBuffer) -> None:
         """Point the step's shortcuts at the buffer of the selected table."""
         tab = self._tab
         self._buf = buf
@@ -494,7 +459,7 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         self._tab = tab
         buf = self._buffers.get(tab.width)
         if buf is None:
-            buf = self._buffers[tab.width] = _Buffer(self._n_steps, tab)
+            buf = self._buffers[tab.width] = EpisodeBuffer(self._n_steps, tab)
         self._alias(buf)
 
     def reset(
@@ -539,52 +504,11 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         if events is None:
             schedule = sample_schedule(rng, sc.events, n_steps, sc.dt, plant.dt_tau)
         else:
-            schedule = tuple(events)
-            for ev in schedule:
-                if not isinstance(ev, (SharpEdgedGust, NWave, Turbulence)):
-                    raise ValueError(
-                        f"reset option events: {ev!r} is not an event; allowed "
-                        "SharpEdgedGust, NWave, Turbulence"
-                    )
-                if isinstance(ev, Turbulence) and plant.turbulence is None:
-                    raise ValueError(
-                        "reset option events: Turbulence needs a scenario with "
-                        "events.turbulence.probability > 0 (the filter states)"
-                    )
-            schedule = tuple(on_grid(ev, sc.dt, plant.dt_tau) for ev in schedule)
+            schedule = check_events(events, plant, sc.dt)
         dist = realise(schedule, n_steps, sc.dt, plant.dt_tau, tab.blast_unit)
-        lay = tab.layout
-        Z = self._Z
-        n = tab.n
-        buf = self._buf
-        write = self._sample_gust or events is not None
-        if write or buf.gust_written:  # columns left zero when no gust can occur
-            Z[:, lay.w] = dist.gust
-            buf.gust_written = write
-        write = self._sample_boom or events is not None
-        if write or buf.blast_written:
-            Z[:, lay.p] = dist.blast_right
-            Z[:-1, lay.l] = dist.blast_left[1:]
-            buf.blast_written = write
-        x = self._xs[0]
-        x[:] = 0.0
-        if plant.turbulence is not None:
-            turb = dist.turbulence
-            if turb is None:
-                Z[:, lay.e] = 0.0
-            else:
-                Z[:-1, lay.e] = turb.sigma * rng.standard_normal(n_steps)
-                x[plant.blocks["turbulence"]] = turb.sigma * (
-                    tab.chol @ rng.standard_normal(tab.chol.shape[1])
-                )
-        if tab.width > lay.noise:
-            Z[:, lay.noise :] = rng.standard_normal((n_steps + 1, tab.width - lay.noise))
-        if x0 is not None:
-            x0 = np.asarray(x0, dtype=float)
-            if x0.shape != (n,) or not np.all(np.isfinite(x0)):
-                raise ValueError(f"reset option state: expected {n} finite values")
-            x[:] = x0
-        Z[0, lay.u] = 0.0
+        given = events is not None
+        gust, blast = self._sample_gust or given, self._sample_boom or given
+        self._buf.write(tab, dist, rng, gust=gust, blast=blast, x0=x0)
         self.schedule = schedule
         self._changes = (*dist.changes, (n_steps + 2, 0))
         self._ci = 0

@@ -10,39 +10,22 @@ from that sub-env's own generator exactly as the single env draws them, so sub-e
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from wing_env.config import WingConfig
-from wing_env.envs.events import (
-    NEVER,
-    DrawLayout,
-    ReplayVariates,
-    nonempty_segments,
-    realise_batch,
-    sample_schedule,
-    variates_per_episode,
-)
+from wing_env.envs.events import realise_batch, variates_per_episode
 from wing_env.envs.gust_alleviation import GustAlleviationEnv
 from wing_env.envs.scenario import ScenarioConfig
 from wing_env.envs.tables import INFO_NAMES, StepTable, grid_indices
+from wing_env.envs.vector_banks import EpisodeBanks, seed_list
 from wing_env.envs.vector_kernels import activate, advance, clip_actions, ended_ids, outputs
-from wing_env.envs.vector_plan import (
-    ALIAS,
-    REST,
-    ROW,
-    XSEL,
-    BatchPlan,
-    BlasThreads,
-    padded_width,
-)
+from wing_env.envs.vector_plan import BatchPlan, BlasThreads, padded_width
 
 __all__ = [
     "FAILURES",
@@ -57,6 +40,7 @@ RESET_OPTIONS = ("mach", "reset_mask")
 #: ``info["failure"]`` codes: FAILURES[code] is the single env's ``info["failure"]``.
 FAILURES = (None, "tip_deflection", "non_finite")
 _NATIVE = (np.dtype(np.float32), np.dtype(np.float64))  # action dtypes the kernels take
+_DERIVED = ("_threads", "_Dflat", "_cal", "_cal_set", "_ready")  # rebuilt on copy and unpickling
 
 
 # --- the vector environment -----------------------------------------------------------------
@@ -284,27 +268,15 @@ class GustAlleviationVectorEnv(VectorEnv):
         self._plan = plan = BatchPlan(self._tables, active, self.dtype, tab0.n_obs)
         self._n_obs = tab0.n_obs
         lay = tab0.layout
-        self._n_noise = lay.n_noise
         self._out = {"cw": lay.reward, "cp": lay.reward + 1, "sum": lay.state_sum} | {
             key: lay.info_column(key) for key in INFO_NAMES
         }
         self._flush_c = self.dtype.type(2.0**-600 if self.dtype == np.float64 else 2.0**-30)
-        x_block = [G[: plan.n, plan.r :] for G in plan.G]
-        rows = np.flatnonzero(
-            np.all([np.count_nonzero(B, axis=1) == (B.diagonal() != 0) for B in x_block], axis=0)
-        )
-        lo, hi = (int(rows[0]), int(rows[-1]) + 1) if rows.size else (0, 0)
-        # rows without coupling (the gust lags: decay freely); a slice if they are a run
-        self._decoupled = slice(plan.r + lo, plan.r + hi) if hi - lo == rows.size else plan.r + rows
+        self._decoupled = plan.decoupled_rows()  # the gust lags: decay freely
         # per-table values, indexed by an env's grid point
         self._multi = len(self._tables) > 1
         self._penalty_t = np.array([t.penalty for t in self._tables])
-        self._dt_tau_t = np.array([t.plant.dt_tau for t in self._tables])
-        self._unit_t = np.array([t.blast_unit for t in self._tables])
         self._mach_t = np.array([t.plant.mach for t in self._tables])
-        self._m_u = variates_per_episode(sc.events)
-        self._turb_p = sc.events.turbulence.probability if "e" in active else 0.0
-        self._nf = tab0.chol.shape[1] if "e" in active else 0
         # state: two buffers [rest | x | y] x N, the input one is self._Z[self._p]; the rows
         # of the per-env arrays are padded (columns >= N unused, zero) so that they are not a
         # multiple of 4 KiB apart: the per-env loops touch several rows at once, and rows at
@@ -313,39 +285,11 @@ class GustAlleviationVectorEnv(VectorEnv):
         Np = padded_width(N, self.dtype)
         self._Z = (np.zeros((L, Np), self.dtype), np.zeros((L, Np), self.dtype))
         self._p = 0
-        # two episode banks per env: the running one (self._act) and the next, pre-drawn
-        n_data = len(plan.data_names)
-        # layout (entry, bank, env block, sample, env in block): a block's values at one
-        # sample fill one cache line, so the per-step gather touches few lines and pages, and
-        # an env's episode is written with a short stride
-        B = self._block = max(1, 64 // self.dtype.itemsize)
-        nb = -(-N // B)
-        self._D = np.zeros((n_data, 2, nb, T + 3, B), self.dtype)
-        self._Dflat = self._D.reshape(n_data, 2 * nb * (T + 3) * B)
-        self._blk, self._lane = np.divmod(np.arange(N), B)
-        # index of sample 0 of each env's episode in each bank, and in the running one
-        self._bank_base = (np.arange(2)[:, None] * nb + self._blk) * (T + 3) * B + self._lane
-        self._base = self._bank_base[0].copy()
-        # the columns an activation writes: [rest | x_0 | y_0] of the next product's input and
-        # the rest rows [0 | - | entries at sample 0] the first outputs read
-        self._bank_in = np.zeros((2, N, L), self.dtype)
-        self._bank_alt = np.zeros((2, N, plan.r), self.dtype)
-        # the sharp-edged gust is piecewise constant: per bank its changes (sample, velocity),
-        # scheduled at activation on a calendar of the coming steps (a ring of T + 3 rows)
-        n_seg = 2 * sc.events.gust.count[1] + 1
-        self._seg_at = np.full((2, N, n_seg), -1, np.int64)  # s - 1 of a change at s >= 2
-        self._seg_to = np.zeros((2, N, n_seg), self.dtype)  # the velocity from there on
-        self._cal = np.zeros((T + 4, Np), self.dtype)  # the last row: unused entries
-        self._cal_set = np.zeros((T + 4, padded_width(N, np.bool_)), dtype=bool)
-        self._cal_slots = np.full((N, n_seg), T + 3, np.int64)  # each env's calendar rows
+        # two episode banks per env: the running one and the next, pre-drawn
+        self._banks = EpisodeBanks(plan, self._tables, sc, N, self.dtype, active)
+        self._alias_banks()
+        self._base = self._banks.bank_base[0].copy()  # sample 0 of each running episode
         self._clock = 0  # steps taken by the vector env
-        self._bank_group = np.zeros((2, N), np.int64)
-        self._bank_U = np.zeros((2, N, self._m_u))
-        self._act = np.zeros(N, np.int64)
-        self._ready = np.zeros(N, dtype=bool)  # the other bank holds an unused episode
-        self._snap: list[Any] = [None] * N  # generator states before the pre-draw (Mach grid)
-        self._rngs: list[np.random.Generator | None] = [None] * N
-        self._all_seeded = False  # every env has its generator
         # per-env episode values
         self._arange = np.arange(N)
         self._k = np.zeros(N, np.int64)
@@ -358,7 +302,8 @@ class GustAlleviationVectorEnv(VectorEnv):
             np.repeat(plan.scales[:, :1], N, axis=1).astype(self.dtype) if self._multi else None
         )
         self._members: list[tuple[int, np.ndarray]] = [(0, self._arange)]
-        self._code, self._row, self._scales = self._recipes()
+        self._code, self._row = plan.recipes()
+        self._scales = self._scale if self._multi else plan.scales[:, :1].astype(self.dtype)
         self._info_cols = np.array(
             [self._out[key] for key in INFO_NAMES] if self.physical_info else [], np.int64
         )
@@ -377,12 +322,18 @@ class GustAlleviationVectorEnv(VectorEnv):
 
     def __getstate__(self) -> dict[str, Any]:
         """State without the BLAS controllers (ctypes handles) and the flat view of the data."""
-        return {k: v for k, v in self.__dict__.items() if k not in ("_threads", "_Dflat")}
+        return {k: v for k, v in self.__dict__.items() if k not in _DERIVED}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self._threads = BlasThreads(self.threads)
-        self._Dflat = self._D.reshape(self._D.shape[0], math.prod(self._D.shape[1:]))
+        self._alias_banks()
+
+    def _alias_banks(self) -> None:
+        """Shortcuts to the arrays of the episode banks that every step passes to the kernels."""
+        b = self._banks
+        self._Dflat, self._cal, self._cal_set, self._block = b.Dflat, b.cal, b.cal_set, b.block
+        self._ready = b.ready  # whether each env's next episode is drawn
 
     # -- properties -------------------------------------------------------------------------
 
@@ -430,10 +381,7 @@ class GustAlleviationVectorEnv(VectorEnv):
     def schedule(self, index: int) -> tuple[Any, ...]:
         """The events of env ``index``'s episode (the single env's ``schedule``)."""
         index = int(index)
-        tab = self._tables[int(self._group[index])]
-        sc = self.scenario
-        u = self._bank_U[self._act[index], index]
-        return sample_schedule(ReplayVariates(u), sc.events, self._n_steps, sc.dt, tab.plant.dt_tau)
+        return self._banks.schedule(index, int(self._group[index]))
 
     def cost_matrices(self, index: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(Q, R, N) of env ``index``'s episode (see the single env)."""
@@ -483,21 +431,16 @@ class GustAlleviationVectorEnv(VectorEnv):
             ids = np.flatnonzero(mask)
         else:
             ids = self._arange
-        seeds = self._seeds(seed, N)
-        groups = self._mach_option(mach, N)
+        banks = self._banks
+        seeds = seed_list(seed, N)
+        groups = None if mach is None else grid_indices(self.mach_grid, mach, N)
         # a new seed, or a given Mach number, invalidates a pre-drawn episode
-        if seeds is not None:
-            for i in ids.tolist():
-                if seeds[i] is not None:
-                    self._rngs[i] = seeding.np_random(seeds[i])[0]
-                    self._ready[i] = False
-        if groups is not None and self._multi:  # undo the draws of the next episode
-            for i in ids[self._ready[ids]].tolist():
-                self._rngs[i].bit_generator.state = self._snap[i]
-                self._ready[i] = False
+        banks.reseed(ids, seeds)
+        if groups is not None:
+            banks.undo_draws(ids)
         with self._threads, np.errstate(all="ignore"):
-            need = ids[~self._ready[ids]]
-            self._fill(need, None if groups is None else groups[need])
+            need = ids[~banks.ready[ids]]
+            banks.fill(need, None if groups is None else groups[need])
             Zin, Zalt = self._Z[self._p], self._Z[1 - self._p]
             self._activate(ids, Zin, Zalt)
             obs, info, _ = self._outputs(Zin, Zalt)
@@ -508,139 +451,6 @@ class GustAlleviationVectorEnv(VectorEnv):
         info["mach"] = self._mach_t[self._group]
         return obs, info
 
-    @staticmethod
-    def _seeds(seed: Any, N: int) -> list[int | None] | None:
-        if seed is None:
-            return None
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            if seed < 0:
-                raise ValueError(f"seed = {seed}: must be >= 0")
-            return [int(seed) + i for i in range(N)]
-        seeds = list(seed)
-        if len(seeds) != N:
-            raise ValueError(f"seed: expected an int or {N} seeds, got {len(seeds)}")
-        for s in seeds:
-            if s is not None and (
-                isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0
-            ):
-                raise ValueError(f"seed: expected ints >= 0 or None, got {s!r}")
-        return [None if s is None else int(s) for s in seeds]
-
-    def _mach_option(self, mach: Any, N: int) -> np.ndarray | None:
-        return None if mach is None else grid_indices(self.mach_grid, mach, N)
-
-    def _fill(self, ids: np.ndarray, groups: np.ndarray | None) -> None:
-        """Draw the next episode of envs ``ids`` into their free bank (batched realisation)."""
-        m = len(ids)
-        if not m:
-            return
-        sc = self.scenario
-        T = self._n_steps
-        plan = self._plan
-        rngs = self._rngs
-        pick = self._multi and groups is None
-        g_new = np.zeros(m, np.int64) if groups is None else np.asarray(groups, np.int64)
-        U = np.empty((m, self._m_u))
-        p_turb = self._turb_p
-        E = np.zeros((m, T)) if p_turb > 0 else None
-        F = np.zeros((m, self._nf)) if p_turb > 0 else None
-        S = np.empty((m, T + 1, self._n_noise)) if self._n_noise else None
-        snap = self._snap if self._multi else None
-        # each env's draws from its own generator, in the single env's order
-        idl = ids.tolist()
-        if not self._all_seeded:
-            for i in idl:
-                if rngs[i] is None:
-                    rngs[i] = seeding.np_random()[0]
-            self._all_seeded = all(rng is not None for rng in rngs)
-        if not (pick or snap is not None or p_turb > 0 or S is not None):
-            for j, i in enumerate(idl):  # only the uniform block
-                rngs[i].random(out=U[j])
-            idl = []
-        for j, i in enumerate(idl):
-            rng = rngs[i]
-            if snap is not None:
-                snap[i] = rng.bit_generator.state
-            if pick:
-                g_new[j] = rng.integers(len(self._tables))
-            u = U[j]
-            rng.random(out=u)
-            if p_turb > 0 and (p_turb >= 1.0 or u[DrawLayout.TURBULENCE] < p_turb):
-                rng.standard_normal(out=E[j])
-                rng.standard_normal(out=F[j])
-            if S is not None:
-                rng.standard_normal(out=S[j])
-        bank = 1 - self._act[ids]
-        at_bank = bank * self.num_envs + ids  # (bank, env) as a flat index: faster scatters
-
-        def put(arr: np.ndarray, values: np.ndarray) -> None:
-            arr.reshape(-1, *arr.shape[2:])[at_bank] = values
-
-        put(self._bank_U, U)
-        put(self._bank_group, g_new)
-        dist = realise_batch(U, sc.events, T, sc.dt, self._dt_tau_t[g_new], self._unit_t[g_new])
-        data: dict[str, np.ndarray] = {}  # z[k][e], k = 0..T, of the single env's rows
-        if plan.segment:
-            breaks, values = nonempty_segments(dist.gust_breaks, dist.gust_values)
-            first = np.count_nonzero(breaks <= 1, axis=1) - 1  # segment of sample 1
-            w1 = values[np.arange(m), first]
-            data["w"] = np.column_stack([values[:, 0], w1])  # samples 0, 1
-            at = breaks[:, 1:-1]  # changes from sample 2 on (segments are non-empty)
-            put(self._seg_at, np.where((at >= 2) & (at < NEVER), at - 1, -1))
-            put(self._seg_to, values[:, 1:])
-        for e in plan.data_names:
-            if e == "w":
-                col = dist.gust
-            elif e == "p":
-                col = dist.blast_right
-            elif e == "l":
-                col = np.zeros((m, T + 1))
-                col[:, :-1] = dist.blast_left[:, 1:]
-            elif e == "e":
-                col = np.zeros((m, T + 1))
-                col[:, :-1] = dist.sigma[:, None] * E
-            elif e == "one":
-                col = np.ones((m, T + 1))
-            else:
-                col = S[:, :, int(e[5:])]
-            data[e] = col
-        blk, lane = self._blk[ids], self._lane[ids]
-        for c, e in enumerate(plan.data_names):
-            self._D[c, bank, blk, : T + 1, lane] = data[e]
-            self._D[c, bank, blk, T + 1 :, lane] = 0.0
-        # sample 0: the entries the first product and the first outputs read
-        r = plan.r
-        col_in = np.zeros((m, self._L), self.dtype)
-        col_alt = np.zeros((m, r), self.dtype)
-        for c, e in enumerate(plan.cur):
-            col_in[:, 1 + c] = data[e][:, 0]
-        for c, e in enumerate(plan.next):
-            col_in[:, 1 + plan.n_cur + c] = data[e][:, 1]
-            col_alt[:, 1 + plan.n_cur + c] = data[e][:, 0]
-        # initial state and the product's outputs at sample 0, per grid point
-        n = plan.n
-        xy = col_in[:, r:]
-        y0 = xy[:, n : n + plan.n_u]
-        for g in np.unique(g_new).tolist():
-            sel = np.flatnonzero(g_new == g) if self._multi else slice(None)
-            tab = self._tables[g]
-            Yu = plan.Yu[g]  # y_0 = z_0 Yu, z_0 = [x_0, a = 0, d_0, 1, noise_0], term by term
-            y = np.broadcast_to(Yu[tab.layout.one], (len(g_new[sel]), plan.n_u)).copy()
-            for e, col in data.items():
-                row = Yu[tab.layout.index(e)] if e != "one" else None
-                if row is not None and row.any():
-                    y += col[sel, :1] * row
-            if p_turb > 0:
-                x0 = np.zeros((len(g_new[sel]), tab.n))
-                turb = tab.plant.blocks["turbulence"]
-                x0[:, turb] = ((tab.chol @ F[sel].T) * dist.sigma[sel]).T
-                y += x0.astype(self.dtype) @ Yu[: tab.n]
-                xy[sel, : tab.n] = x0
-            y0[sel] = y
-        put(self._bank_in, col_in)
-        put(self._bank_alt, col_alt)
-        self._ready[ids] = True
-
     def _activate(self, ids: np.ndarray, Zin: np.ndarray, Zalt: np.ndarray) -> None:
         """Start the pre-drawn episodes of envs ``ids``.
 
@@ -649,14 +459,14 @@ class GustAlleviationVectorEnv(VectorEnv):
         """
         if not len(ids):
             return
-        plan = self._plan
+        plan, b = self._plan, self._banks
         activate(
-            ids, self._act, self._ready, Zin, Zalt, self._bank_in, self._bank_alt, self._k,
-            self._u, self._base, self._bank_base, bool(plan.data_names), plan.segment,
-            self._cal, self._cal_set, self._cal_slots, self._seg_at, self._seg_to, self._clock,
+            ids, b.act, b.ready, Zin, Zalt, b.bank_in, b.bank_alt, self._k, self._u, self._base,
+            b.bank_base, bool(plan.data_names), plan.segment, b.cal, b.cal_set, b.cal_slots,
+            b.seg_at, b.seg_to, self._clock,
         )  # fmt: skip
         if self._multi:
-            g = self._bank_group[self._act[ids], ids]
+            g = b.bank_group[b.act[ids], ids]
             self._group[ids] = g
             self._penalty[ids] = self._penalty_t[g]
             self._scale[:, ids] = plan.scales[:, g]
@@ -669,7 +479,7 @@ class GustAlleviationVectorEnv(VectorEnv):
         """Restart the envs of ``mask`` (drawing first if one has no next episode)."""
         ids, all_ready = ended_ids(mask, self._ready)
         if not all_ready:
-            self._fill(np.flatnonzero(~self._ready), None)  # all stale envs, in one batch
+            self._banks.fill(np.flatnonzero(~self._ready), None)  # all stale envs, in one batch
         self._activate(ids, Zin, Zalt)
 
     # -- step -------------------------------------------------------------------------------
@@ -812,30 +622,6 @@ class GustAlleviationVectorEnv(VectorEnv):
         x -= c
 
     # -- outputs ----------------------------------------------------------------------------
-
-    def _recipes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """How each output column of Y is formed, for :func:`vector_kernels.outputs`.
-
-        Returns (code, row, scale): code 0 = row ``row`` of the state buffer (a product output
-        or a state), 1 = row ``row`` of the entries (rest rows of the other buffer), 2 = the
-        constant ``scale`` (0 for a zero column); scale (n_y, 1), or (n_y, N) per env with
-        Mach groups (a view, updated in place at each activation).
-        """
-        plan = self._plan
-        r, n = plan.r, plan.n
-        code = np.zeros(len(plan.kinds), np.int64)
-        row = np.zeros(len(plan.kinds), np.int64)
-        for j, (kind, idx) in enumerate(zip(plan.kinds, plan.index)):
-            if kind in (ROW, ALIAS):
-                row[j] = r + n + idx
-            elif kind == XSEL:
-                row[j] = r + idx
-            elif kind == REST:
-                code[j], row[j] = 1, idx
-            else:
-                code[j] = 2
-        scale = self._scale if self._multi else plan.scales[:, :1].astype(self.dtype)
-        return code, row, scale
 
     def _outputs(
         self,

@@ -152,6 +152,44 @@ class BatchPlan:
         self.G = tuple(self._fused(t, dtype) for t in tables)
         self.Yu = tuple(np.ascontiguousarray(t.Y[:, list(unique)], dtype=dtype) for t in tables)
 
+    def recipes(self) -> tuple[np.ndarray, np.ndarray]:
+        """How each output column of Y is formed, for :func:`vector_kernels.outputs`.
+
+        Returns
+        -------
+        code, row : ndarray (n_y,) int
+            code 0: row ``row`` of the state buffer ``[rest | x | y]`` (a product output or a
+            state); 1: row ``row`` of the entries (rest rows of the other buffer); 2: the
+            constant scale of the column (0 for a zero column). Each is multiplied by the
+            column's scale (``scales``).
+        """
+        r, n = self.r, self.n
+        code = np.zeros(len(self.kinds), np.int64)
+        row = np.zeros(len(self.kinds), np.int64)
+        for j, (kind, idx) in enumerate(zip(self.kinds, self.index)):
+            if kind in (ROW, ALIAS):
+                row[j] = r + n + idx
+            elif kind == XSEL:
+                row[j] = r + idx
+            elif kind == REST:
+                code[j], row[j] = 1, idx
+            else:
+                code[j] = 2
+        return code, row
+
+    def decoupled_rows(self) -> slice | np.ndarray:
+        """Rows of the state buffer whose states couple to no other state in any G.
+
+        Such states (the gust lags) decay freely after an event. A slice if they are one run
+        of rows, else an index array (possibly empty).
+        """
+        x_block = [G[: self.n, self.r :] for G in self.G]
+        rows = np.flatnonzero(
+            np.all([np.count_nonzero(B, axis=1) == (B.diagonal() != 0) for B in x_block], axis=0)
+        )
+        lo, hi = (int(rows[0]), int(rows[-1]) + 1) if rows.size else (0, 0)
+        return slice(self.r + lo, self.r + hi) if hi - lo == rows.size else self.r + rows
+
     def _fused(self, t: StepTable, dtype: np.dtype) -> np.ndarray:
         """G (n + n_u, r + n): [x_{k+1}; y_{k+1}] = G [a_k; d_k; d_{k+1}; x_k] for one table."""
         n, r = self.n, self.r
