@@ -615,9 +615,10 @@ class GustAlleviationEnv(gym.Env[np.ndarray, np.ndarray]):
         iu = lay.u
         row[iu] = a
         nxt = rows[k + 1]
-        np.matmul(row, self._M, out=self._xs[k + 1])
+        # ndarray.dot: the same BLAS gemv as ``@`` (bit-equal) without the ufunc overhead
+        row.dot(self._M, out=self._xs[k + 1])
         nxt[iu] = a
-        y = nxt @ self._Y
+        y = nxt.dot(self._Y)
         v = y.tolist()
         reward = -(self._cost_x + self._r_u * a * a)
         cw, cp = v[lay.reward], v[lay.reward + 1]
