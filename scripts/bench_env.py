@@ -30,7 +30,7 @@ from threadpoolctl import threadpool_info, threadpool_limits
 
 import wing_env  # noqa: F401  (registers the env)
 from agents.registry import ENV_ID
-from wing_env.envs.bench import _env_timer
+from wing_env.envs.bench import env_timer
 
 SCENARIOS = ("gust", "boom", "turbulence", "mixed", "saturated", "mach-random")
 STEP_TARGET = 1.5
@@ -39,7 +39,7 @@ DUMMY_VEC_TARGET = 0.9
 
 
 def time_steps(env, action, n: int) -> float:
-    return _env_timer(env, action, n)()  # the same timing loop as wing-env bench-speed
+    return env_timer(env, action, n)()  # the same timing loop as wing-env bench-speed
 
 
 def time_resets(env, n: int, seeded: bool) -> float:

@@ -40,7 +40,7 @@ from wing_env import ENV_ID
 from wing_env.config import ConfigError, WingConfig
 from wing_env.envs.vector import GustAlleviationVectorEnv
 
-__all__ = ["format_speed_report", "run_speed_benchmark"]
+__all__ = ["env_timer", "format_speed_report", "run_speed_benchmark"]
 
 log = logging.getLogger(__name__)
 
@@ -101,7 +101,23 @@ def _vector_timer(env: GustAlleviationVectorEnv, steps: int, ends: list[int]):
     return run
 
 
-def _env_timer(env: gym.Env, action: Any, steps: int):
+def env_timer(env: gym.Env, action: Any, steps: int) -> Callable[[], float]:
+    """A timer of ``steps`` steps of ``env`` with a fixed ``action`` (resetting where one ends).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A single env (reset here with seed 0).
+    action : Any
+        The action of every step.
+    steps : int
+        Steps per call of the timer.
+
+    Returns
+    -------
+    callable
+        Each call runs the steps and returns the mean time per step [s].
+    """
     env.reset(seed=0)
 
     def run() -> float:
@@ -276,8 +292,8 @@ def run_speed_benchmark(
         cart = gym.make("CartPole-v1")
         sync = gym.make_vec(ENV_ID, num_envs=SYNC_COPIES, vectorization_mode="sync")
         timers = {
-            "cartpole": _env_timer(cart, 0, single_steps),
-            "wing": _env_timer(wing, np.zeros(1, np.float32), single_steps),
+            "cartpole": env_timer(cart, 0, single_steps),
+            "wing": env_timer(wing, np.zeros(1, np.float32), single_steps),
             "sync": _sync_timer(sync, max(50, single_steps // SYNC_COPIES)),
         }
         for fn in timers.values():
