@@ -6,6 +6,9 @@ episode end). It builds the single env's per-Mach tables (the same code, through
 and steps all N states with one batched matrix product; the events of every sub-env are drawn
 from that sub-env's own generator exactly as the single env draws them, so sub-env i seeded with
 ``seed + i`` reproduces a single env reset with ``seed + i`` (see the class docstring).
+The batch is built from public specs only: the product's plan in
+:mod:`wing_env.envs.vector_plan`, the per-env generators and pre-drawn episodes in
+:mod:`wing_env.envs.vector_banks`, the per-env loops in :mod:`wing_env.envs.vector_kernels`.
 """
 
 from __future__ import annotations
