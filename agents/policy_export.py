@@ -65,7 +65,7 @@ from typing import Any
 import numpy as np
 
 from agents.registry import ALGOS, ENV_ID
-from agents.sb3_artefacts import _first_line, _read_json, _regular_file, read_run_settings
+from agents.sb3_artefacts import first_line, read_json, read_run_settings, regular_file
 from wing_env.report.io import (
     ArtefactError,
     OutputError,
@@ -439,7 +439,7 @@ def _check_box(box: Any, where: str, key: str) -> tuple[tuple[int, ...], np.ndar
 
 def _read_meta(path: Path) -> dict[str, Any]:
     where = f"policy {path}"
-    data = _read_json(path, "policy")
+    data = read_json(path, "policy")
     if not isinstance(data, dict):
         raise ArtefactError(f"{where}: corrupt (expected a JSON object)")
     if data.get("format") != FORMAT:
@@ -499,7 +499,7 @@ def _read_meta(path: Path) -> dict[str, Any]:
 
 def _read_arrays(path: Path, meta: dict[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:
     where = f"policy weights {path}"
-    st = _regular_file(path, where, follow=False)
+    st = regular_file(path, where, follow=False)
     if st.st_size > _MAX_NPZ:
         raise ArtefactError(f"{where}: {st.st_size} bytes, more than {_MAX_NPZ}")
     try:
@@ -530,9 +530,9 @@ def _read_arrays(path: Path, meta: dict[str, Any]) -> list[tuple[np.ndarray, np.
             raise ArtefactError(
                 f"{where}: holds a pickled object; refusing to unpickle it"
             ) from None
-        raise ArtefactError(f"{where}: corrupt or truncated ({_first_line(exc)})") from None
+        raise ArtefactError(f"{where}: corrupt or truncated ({first_line(exc)})") from None
     except Exception as exc:  # zipfile / npy format errors of a damaged file
-        raise ArtefactError(f"{where}: corrupt or truncated ({_first_line(exc)})") from None
+        raise ArtefactError(f"{where}: corrupt or truncated ({first_line(exc)})") from None
     layers = []
     for i in range(n_layers):
         w, b = arrays[f"w{i}"], arrays[f"b{i}"]

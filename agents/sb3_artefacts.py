@@ -105,7 +105,7 @@ class PickleRefused(ArtefactError):
     """
 
 
-def _first_line(exc: BaseException) -> str:
+def first_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return f"{type(exc).__name__}: {text[:200]}" if text else type(exc).__name__
 
@@ -114,7 +114,7 @@ def _no_constants(name: str):
     raise ValueError(f"non-finite number {name}")
 
 
-def _regular_file(path: Path, where: str, *, follow: bool, hint: str = "") -> os.stat_result:
+def regular_file(path: Path, where: str, *, follow: bool, hint: str = "") -> os.stat_result:
     """``stat`` (``lstat`` unless ``follow``) of a regular file, or a one-line ArtefactError."""
     try:
         st = os.stat(path) if follow else os.lstat(path)
@@ -127,9 +127,9 @@ def _regular_file(path: Path, where: str, *, follow: bool, hint: str = "") -> os
     return st
 
 
-def _read_json(path: Path, what: str) -> Any:
+def read_json(path: Path, what: str) -> Any:
     """A JSON file (regular file, bounded size, finite numbers) or a one-line error."""
-    st = _regular_file(path, f"{what} {path}", follow=False)
+    st = regular_file(path, f"{what} {path}", follow=False)
     if st.st_size > _MAX_JSON:
         raise ArtefactError(f"{what} {path}: {st.st_size} bytes, more than {_MAX_JSON}")
     try:
@@ -142,7 +142,7 @@ def _read_json(path: Path, what: str) -> Any:
     except OSError as exc:
         raise ArtefactError(f"{what} {path}: cannot read ({exc.strerror})") from None
     except (UnicodeDecodeError, ValueError, RecursionError) as exc:
-        raise ArtefactError(f"{what} {path}: corrupt or truncated ({_first_line(exc)})") from None
+        raise ArtefactError(f"{what} {path}: corrupt or truncated ({first_line(exc)})") from None
 
 
 # --------------------------------------------------------------------------- run folder
@@ -195,9 +195,9 @@ def start_run_folder(out: Path, *, adopt: bool = False) -> None:
 
     ``adopt``: an older run folder without a manifest gets one (see :func:`prepare_run_folder`).
     """
-    from wing_env.report.io import _mkdirs
+    from wing_env.report.io import make_dirs
 
-    _mkdirs(out)
+    make_dirs(out)
     owned = read_marker(out)
     if owned is None:
         with os.scandir(out) as it:
@@ -212,7 +212,7 @@ def read_run_settings(folder: Path) -> dict[str, Any] | None:
     path = folder / "run.json"
     if not os.path.lexists(path):
         return None
-    data = _read_json(path, "run settings")
+    data = read_json(path, "run settings")
     if not isinstance(data, dict):
         raise ArtefactError(f"run settings {path}: corrupt (expected a JSON object)")
     for key, kind in (("algo", str), ("scenario", str), ("policy", str)):
@@ -263,7 +263,7 @@ def load_vecnormalize_stats(path: Path, obs_shape: tuple[int, ...] | None = None
     dict
         The JSON fields, with ``obs_rms``/``ret_rms`` mean and var as float64 arrays.
     """
-    data = _read_json(path, "VecNormalize statistics")
+    data = read_json(path, "VecNormalize statistics")
     where = f"VecNormalize statistics {path}"
     if not isinstance(data, dict) or data.get("format") != STATS_FORMAT:
         raise ArtefactError(f"{where}: corrupt (format must be {STATS_FORMAT!r})")
@@ -343,7 +343,7 @@ def load_legacy_vecnormalize(path: Path, trust_pickle: bool):
         with path.open("rb") as fh:
             return pickle.load(fh)
     except Exception as exc:  # any unpickling failure of a trusted file is a file error
-        raise ArtefactError(f"VecNormalize file {path}: corrupt ({_first_line(exc)})") from None
+        raise ArtefactError(f"VecNormalize file {path}: corrupt ({first_line(exc)})") from None
 
 
 def legacy_stats(vn) -> dict:
@@ -395,7 +395,7 @@ def read_model_data(path: Path) -> dict[str, Any]:
     import torch
 
     where = f"model file {path}"
-    _regular_file(path, where, follow=True, hint=" (train one with wing-env train)")
+    regular_file(path, where, follow=True, hint=" (train one with wing-env train)")
     try:
         with zipfile.ZipFile(path) as zf:
             infos = zf.infolist()
@@ -418,14 +418,14 @@ def read_model_data(path: Path) -> dict[str, Any]:
                     except Exception as exc:  # torch raises many kinds on bad tensor files
                         raise PickleRefused(
                             f"{where}: entry {name} is not a plain tensor file, refused "
-                            f"({_first_line(exc)})"
+                            f"({first_line(exc)})"
                         ) from None
     except ArtefactError:
         raise
     except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, EOFError) as exc:
-        raise ArtefactError(f"{where}: corrupt or truncated ({_first_line(exc)})") from None
+        raise ArtefactError(f"{where}: corrupt or truncated ({first_line(exc)})") from None
     except (UnicodeDecodeError, ValueError, RecursionError) as exc:
-        raise ArtefactError(f"{where}: corrupt data entry ({_first_line(exc)})") from None
+        raise ArtefactError(f"{where}: corrupt data entry ({first_line(exc)})") from None
     if not isinstance(data, dict):
         raise ArtefactError(f"{where}: corrupt data entry (expected a JSON object)")
     return data
@@ -552,9 +552,9 @@ def load_model(
     **kwargs
         Passed to ``cls.load`` (e.g. ``tensorboard_log``).
     """
-    from agents.sb3 import _algo_class
+    from agents.registry import algo_class
 
-    cls = _algo_class(algo)
+    cls = algo_class(algo)
     path = Path(path)
     where = f"model file {path}"
     data = read_model_data(path) if data is None else data
@@ -574,7 +574,7 @@ def load_model(
         raise
     except Exception as exc:  # a file that passed the checks but does not fit: a file error
         raise ArtefactError(
-            f"{where}: does not load as a {algo} model for this env ({_first_line(exc)})"
+            f"{where}: does not load as a {algo} model for this env ({first_line(exc)})"
         ) from None
 
 
@@ -613,7 +613,7 @@ def run_settings_record(settings: dict[str, Any]) -> dict[str, Any]:
     try:
         plain = json.loads(_canonical(settings))
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"run settings: not JSON-able ({_first_line(exc)})") from None
+        raise ConfigError(f"run settings: not JSON-able ({first_line(exc)})") from None
     return {**plain, "settings_sha256": settings_sha256(plain)}
 
 
@@ -789,7 +789,7 @@ def load_replay_buffer(path: Path, buffer) -> None:
         Missing, corrupt, truncated, or not fitting the model's buffer (one line).
     """
     where = f"replay buffer {path}"
-    st = _regular_file(path, where, follow=False)
+    st = regular_file(path, where, follow=False)
     if st.st_size > _MAX_BUFFER:
         raise ArtefactError(f"{where}: {st.st_size} bytes, more than {_MAX_BUFFER}")
     expected = [k for k in _BUFFER_ARRAYS if getattr(buffer, k, None) is not None]
@@ -807,7 +807,7 @@ def load_replay_buffer(path: Path, buffer) -> None:
     except ArtefactError:
         raise
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-        raise ArtefactError(f"{where}: corrupt or truncated ({_first_line(exc)})") from None
+        raise ArtefactError(f"{where}: corrupt or truncated ({first_line(exc)})") from None
     for k, v in meta.items():
         if v.shape != () or v.dtype.kind not in ("b" if k == "full" else "iu"):
             raise ArtefactError(

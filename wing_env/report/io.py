@@ -43,6 +43,7 @@ __all__ = [
     "atomic_write_text",
     "check_name",
     "check_output_file",
+    "make_dirs",
     "prepare_output_folder",
     "write_csv",
     "write_output_folder",
@@ -178,7 +179,7 @@ def check_output_file(path: str | Path, *, overwrite: bool = False, option: str 
     return target
 
 
-def _mkdirs(folder: Path) -> None:
+def make_dirs(folder: Path) -> None:
     """Create missing folders with mode 0777 & ~umask (``os.makedirs`` honours the umask)."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -200,7 +201,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
         raise OutputError(
             f"output {path}: is {_kind(st.st_mode)}; outputs never replace or write through it"
         )
-    _mkdirs(path.parent)
+    make_dirs(path.parent)
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     except OSError as exc:
@@ -410,7 +411,7 @@ def write_output_folder(
     """
     folder = target.path
     if target.state == "absent":
-        _mkdirs(folder.parent)
+        make_dirs(folder.parent)
         base = folder.parent
     else:
         base = folder
