@@ -641,6 +641,38 @@ def render_report(
                 for t in targets
             ],
         )
+    versus = [
+        (sc, c, ref, e["vs"][ref]["p_improvement"], e["runs"])
+        for sc, st in stats.items()
+        for c, e in st["controllers"].items()
+        if e["kind"] == "learned"
+        for ref in ("lqg", "mpc")
+        if ref in e["vs"]
+    ]
+    if versus:
+        doc.heading("Where learning beats LQG and MPC", level)
+        doc.paragraph(
+            "P(X > ref): the probability that a training run of X has the higher efficacy on "
+            "an episode, averaged over episodes (rliable), with its stratified-bootstrap 95 % "
+            "CI. X beats ref only where the CI lies above 0.5, and loses where it lies below."
+        )
+
+        def verdict(p: dict) -> str:
+            if not np.isfinite(p["estimate"]) or p["n"] < MIN_CLAIM_EPISODES:
+                return "too few episodes"
+            if p["ci_low"] > 0.5:
+                return "**beats**"
+            if p["ci_high"] < 0.5:
+                return "loses"
+            return "no ordering"
+
+        doc.table(
+            ["scenario", "learned", "vs", "P(X > ref) [95 % CI]", "n episodes x runs", "verdict"],
+            [
+                [f"`{sc}`", f"`{c}`", f"`{ref}`", _fmt_iv(p), f"{p['n']} x {runs}", verdict(p)]
+                for sc, c, ref, p, runs in versus
+            ],
+        )
     for sc, st in stats.items():
         names = list(st["controllers"])
         doc.heading(f"Scenario `{sc}`", level)
@@ -653,7 +685,8 @@ def render_report(
         cb = st["clairvoyant_cost_reduction_pct"]
         doc.paragraph(
             f"**Headroom** (IQM efficacy, n = {st['efficacy_episodes']}): LQR {eff('lqr')}, "
-            f"MPC {eff('mpc')}, clairvoyant bound 1 by definition — the clairvoyant removes "
+            + (f"LQG {eff('lqg')}, " if "lqg" in per else "")
+            + f"MPC {eff('mpc')}, clairvoyant bound 1 by definition — the clairvoyant removes "
             f"{_fmt(cb['mean'])} % [{_fmt(cb['ci_low'])}, {_fmt(cb['ci_high'])}] of the "
             "open-loop cost. **Clairvoyant failures** (failure unavoidable, left out of the "
             f"efficacy and counted here): {cf['count']} of {st['episodes']} episodes "

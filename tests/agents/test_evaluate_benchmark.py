@@ -100,6 +100,13 @@ def test_quick_benchmark_report(bench):
     html = (folder / "report.html").read_text()
     assert html.count("data:image/png;base64") >= 5  # paired, profile, learning, metrics, history
     assert [p.name for p in (root / "reports").iterdir()] == ["t"]
+    md = (folder / "report.md").read_text()
+    assert "## Learned controllers against their targets" in md
+    assert "## Where learning beats LQG and MPC" in md and "| `gust` | `ppo` | `lqg` |" in md
+    assert {t["target"] for t in data["targets"]} == {
+        "best SB3 policy >= LQG efficacy",
+        "best SB3 policy above open loop (CI > 0)",
+    }
 
 
 def test_results_schema_records_and_seeds(bench):
