@@ -59,7 +59,7 @@ QUICK = {
     "scenarios": ("gust", "mach-random", "servo", "flutter"),
     "controllers": ("openloop", "lqr", "lqr-fixed", "lqg", "mpc", "clairvoyant", "ppo"),
     "episodes": 4,
-    "timesteps": 1024,  # one PPO rollout (2 envs x 512 steps): a smoke run, not a trained policy
+    "timesteps": 1024,  # a few PPO rollouts (2 envs): a smoke run, not a trained policy
     "n_envs": 2,
     "train_seeds": 2,
     "eval_episodes": 1,
