@@ -599,7 +599,14 @@ def render_report(
         + (
             ", ".join(
                 f"`{a}` ({len({t['train_seed'] for t in meta['training_runs'] if t['algo'] == a})}"
-                f" training seeds, {results['training_timesteps'] or 'config'} steps each)"
+                " training seeds, "
+                + "/".join(
+                    str(n)
+                    for n in sorted(
+                        {t["timesteps"] for t in meta["training_runs"] if t["algo"] == a} - {None}
+                    )
+                )
+                + " env steps each)"
                 for a in learned
             )
             or "none"
