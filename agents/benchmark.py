@@ -65,6 +65,8 @@ QUICK = {
     "eval_episodes": 1,
     "resamples": 1000,
 }
+#: Every model-based controller, in report order.
+_CLASSICAL = ("openloop", "lqr", "lqr-fixed", "lqg", "mpc", "mpc-lqg", "clairvoyant")
 FULL = {
     "scenarios": (
         "gust",
@@ -76,16 +78,7 @@ FULL = {
         "turbulence",
         "mixed",
     ),
-    "controllers": (
-        "openloop",
-        "lqr",
-        "lqr-fixed",
-        "lqg",
-        "mpc",
-        "mpc-lqg",
-        "clairvoyant",
-        "ppo",
-    ),
+    "controllers": (*_CLASSICAL, "ppo"),
     "episodes": 40,
     "timesteps": None,  # the agent config's n_timesteps
     "n_envs": None,  # the agent config's
@@ -98,18 +91,7 @@ FULL = {
 #: (their n_timesteps and n_envs); the whole run fits 60 minutes on 2 cores (docs/benchmark.md).
 STANDARD = {
     "scenarios": ("gust", "mach-random", "servo", "flutter", "saturated"),
-    "controllers": (
-        "openloop",
-        "lqr",
-        "lqr-fixed",
-        "lqg",
-        "mpc",
-        "mpc-lqg",
-        "clairvoyant",
-        "ppo",
-        "sac",
-        "td3",
-    ),
+    "controllers": (*_CLASSICAL, "ppo", "sac", "td3"),
     "episodes": 30,
     "timesteps": None,  # each agent config's n_timesteps (the tuned budget)
     "n_envs": None,
