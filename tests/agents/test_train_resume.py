@@ -199,7 +199,7 @@ def test_settings_change_is_one_line_and_restart_keeps_user_files(tmp_path):
 def test_short_runs_make_few_evaluations(tmp_path):
     import numpy as np
 
-    from agents.sb3 import eval_steps, train
+    from agents.sb3 import eval_steps, load_hyperparameters, train
 
     assert eval_steps(10, 4096) == 4096  # never below one rollout
     assert eval_steps(300_000, 4096) == 61440  # about 5 per run, whole rollouts
@@ -208,5 +208,6 @@ def test_short_runs_make_few_evaluations(tmp_path):
     assert eval_steps(100, 4, eval_freq=1) == 4
     # `--timesteps 10` once ran 512 evaluations: now one per rollout at most
     out = train("ppo", "gust", 0, 10, tmp_path / "p", n_envs=1, eval_episodes=1, progress_bar=False)
+    rollout = load_hyperparameters("ppo")["n_steps"]  # one env
     with np.load(out / "eval" / "evaluations.npz", allow_pickle=False) as z:
-        assert list(z["timesteps"]) == [512]  # one rollout (n_steps 512), one evaluation
+        assert list(z["timesteps"]) == [rollout]  # one rollout, one evaluation
