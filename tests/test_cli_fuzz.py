@@ -304,6 +304,8 @@ def _run_case(argv: list[str], config_text: str) -> None:
             assert text.count("\n") == 1 and text.startswith("wing-env: error: "), (argv, text)
         new = _files(root) - before
         named = {argv[k + 1] for k, a in enumerate(argv[:-1]) if a in ("--csv", "--plot")}
+        # a named output's missing parent folders are created for it (check_output_file)
+        named |= {str(p) for n in list(named) for p in Path(n).parents if str(p) != "."}
         if rc == 2:
             assert not new, (argv, new)
         else:
