@@ -17,7 +17,9 @@ def test_local_executor_keeps_order():
 
 def _pid(_):
     import os
+    import time
 
+    time.sleep(0.1)  # long enough that both workers of the pool take tasks
     return os.getpid()
 
 
@@ -28,7 +30,11 @@ def _fail(x):
 def test_local_executor_reuses_its_worker_processes():
     ex = LocalExecutor(2)
     first = set(ex.map(_pid, range(8)))
-    assert set(ex.map(_pid, range(8))) <= first  # the same processes: one import per worker
+    kept = ex._pool
+    workers = {p.pid for p in kept._processes.values()}
+    assert first <= workers
+    second = set(ex.map(_pid, range(8)))
+    assert ex._pool is kept and second <= workers  # the same processes: one import per worker
     with pytest.raises(KeyError):
         ex.map(_fail, [1, 2])
     assert ex.map(_square, [2, 3]) == [4, 9]  # a fresh pool after the failure
