@@ -141,16 +141,22 @@ class TrainTask:
 
 
 def _run_complete(out: Path, timesteps: int) -> bool:
-    """True when a run folder holds a finished run of ``timesteps`` and its exported policy."""
+    """True when a run folder holds a finished run of ``timesteps`` and its exported policy.
+
+    Only a readable ``run.json`` counts (:func:`agents.sb3_artefacts.read_run_settings`); a
+    corrupt one makes the run unfinished, so it is trained again.
+    """
     from agents.sb3 import latest_checkpoint
+    from agents.sb3_artefacts import read_run_settings
+    from wing_env.report.io import ArtefactError
 
     try:
-        settings = json.loads((out / "run.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        settings = read_run_settings(out)
+    except ArtefactError:
         return False
     last = latest_checkpoint(out)
     return (
-        isinstance(settings, dict)
+        settings is not None
         and settings.get("timesteps") == timesteps
         and (out / "model.zip").is_file()
         and (out / "policy" / "policy.json").is_file()
@@ -162,10 +168,12 @@ def _run_complete(out: Path, timesteps: int) -> bool:
 def run_train_task(task: TrainTask) -> str:
     """Execute a training task in this process (one torch thread); returns the policy folder.
 
-    A finished run is reused as it is. An unfinished one (a benchmark killed mid-training) is
-    trained again from its first step rather than resumed from a checkpoint, so a resumed
-    benchmark gives the same final results as an uninterrupted one (training is seeded and
-    single-threaded, hence deterministic on one machine).
+    A finished run is reused (after :func:`agents.sb3.train` has checked that its recorded
+    settings are this task's: another agent config is a one-line error). An unfinished one
+    (a benchmark killed mid-training) is trained again from its first step rather than
+    resumed from a checkpoint, so a resumed benchmark gives the same final results as an
+    uninterrupted one (training is seeded and single-threaded, hence deterministic on one
+    machine).
     """
     import torch
 
@@ -173,20 +181,23 @@ def run_train_task(task: TrainTask) -> str:
     from agents.sb3 import train
 
     out = Path(task.out)
-    if not _run_complete(out, task.timesteps):
-        torch.set_num_threads(1)
-        train(
-            task.algo,
-            task.scenario,
-            task.seed,
-            task.timesteps,
-            out,
-            eval_episodes=task.eval_episodes,
-            eval_freq=task.eval_freq,
-            n_envs=task.n_envs,
-            progress_bar=False,
-            restart=out.exists(),
-        )
+    done = _run_complete(out, task.timesteps)
+    torch.set_num_threads(1)
+    # a finished run goes through train() too: it refuses one recorded with other settings
+    # (a changed agent config) and otherwise only loads its final checkpoint
+    train(
+        task.algo,
+        task.scenario,
+        task.seed,
+        task.timesteps,
+        out,
+        eval_episodes=task.eval_episodes,
+        eval_freq=task.eval_freq,
+        n_envs=task.n_envs,
+        progress_bar=False,
+        restart=not done and out.exists(),
+    )
+    if not done:
         export_policy(out, out / "policy")
     return str(out / "policy")
 

@@ -37,13 +37,10 @@ class ContinuousCartPole(gym.ActionWrapper):
 
 def _model(algo: str, venv, hp: dict):
     from agents.registry import algo_class
-    from agents.sb3 import _parse_policy_kwargs
 
-    hp = dict(hp)
+    hp = dict(hp)  # validated, policy_kwargs already a dict (agents.hyperparams)
     for key in ("n_envs", "n_timesteps", "normalize", "policy"):
         hp.pop(key, None)
-    if isinstance(hp.get("policy_kwargs"), str):
-        hp["policy_kwargs"] = _parse_policy_kwargs(hp["policy_kwargs"])
     noise = hp.pop("noise_type", None)
     std = float(hp.pop("noise_std", 0.1))
     if noise is not None:

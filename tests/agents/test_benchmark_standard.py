@@ -85,3 +85,17 @@ def test_progress_weights_must_match_the_tasks():
     with pytest.raises(ValueError, match="weights"):
         LocalExecutor(1).map(abs, [1, 2], progress="x", weights=[1.0])
     assert LocalExecutor(1).map(abs, [-1, -2], progress=None, weights=[1.0, 2.0]) == [1, 2]
+
+
+def test_a_finished_run_is_reused_only_with_its_own_settings(tmp_path):
+    from agents.benchmark import TrainTask, run_train_task
+    from wing_env.config_core import ConfigError
+
+    task = TrainTask("ppo", "gust", 0, 256, str(tmp_path / "run"), eval_episodes=1, n_envs=1)
+    policy = run_train_task(task)
+    npz = (tmp_path / "run" / "policy" / "policy.npz").read_bytes()
+    assert run_train_task(task) == policy  # reused: the same policy
+    assert (tmp_path / "run" / "policy" / "policy.npz").read_bytes() == npz
+    other = TrainTask("ppo", "gust", 0, 256, task.out, eval_episodes=2, n_envs=1)
+    with pytest.raises(ConfigError, match="settings differ"):
+        run_train_task(other)  # another config is never passed off as this run
