@@ -459,7 +459,8 @@ def claims(summary: dict[str, Any]) -> dict[str, list[str]]:
     A controller X beats a reference when the 95 % CI of P(X > ref) (efficacy) lies above 0.5,
     and is beaten when it lies below; otherwise, or on fewer than :data:`MIN_CLAIM_EPISODES`
     episodes (a percentile bootstrap of a handful of values is not a CI), no ordering is
-    claimed.
+    claimed. Each pair of controllers is stated once, from the first of the two (in the
+    summary's order) that has the other as a reference.
 
     Returns
     -------
@@ -467,10 +468,14 @@ def claims(summary: dict[str, Any]) -> dict[str, list[str]]:
         ``{"hold": [...], "open": [...]}`` (Markdown sentences).
     """
     hold, open_ = [], []
+    seen: set[frozenset[str]] = set()  # each pair once (P(x > y) and P(y > x) say the same)
     for c, e in summary["controllers"].items():
         if c in ("openloop", "clairvoyant"):
             continue  # efficacy 0 and 1 by definition: nothing to claim
         for ref, v in e["vs"].items():
+            if frozenset((c, ref)) in seen:
+                continue
+            seen.add(frozenset((c, ref)))
             p = v["p_improvement"]
             n, runs = p["n"], e["runs"]
             size = f"n = {n} episodes x {runs} run{'s' if runs > 1 else ''}"

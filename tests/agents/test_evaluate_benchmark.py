@@ -176,6 +176,23 @@ def test_claims_only_where_the_ci_excludes_one_half():
     assert claims(_summary(0.6, 0.9, c="openloop")) == {"hold": [], "open": []}
 
 
+def test_claims_state_each_pair_once():
+    iv = {"estimate": 1.0, "ci_low": 1.0, "ci_high": 1.0, "n": 20}
+    lo = {"estimate": 0.0, "ci_low": 0.0, "ci_high": 0.0, "n": 20}
+    summary = {
+        "controllers": {
+            "lqr": {"runs": 1, "efficacy_above_bound": 0, "vs": {"lqg": {"p_improvement": iv}}},
+            "lqg": {"runs": 1, "efficacy_above_bound": 0, "vs": {"lqr": {"p_improvement": lo}}},
+        }
+    }
+    assert claims(summary) == {
+        "hold": [
+            "`lqr`'s efficacy exceeds `lqg`'s: P(lqr > lqg) = 1 [1, 1] (n = 20 episodes x 1 run)."
+        ],
+        "open": [],
+    }
+
+
 def test_benchmark_rejects_unavailable_and_bad_settings(tmp_path):
     registry.CONTROLLERS["x"] = registry.ControllerSpec("x", "model-based", "agents.nope:X", "")
     try:

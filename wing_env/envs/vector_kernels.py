@@ -186,13 +186,14 @@ def outputs(
     Returns (number failed, number ended).
     """
     N, n_obs = obs.shape
+    flat = obs.reshape(-1)  # (row-major: obs[i, j] is flat[i n_obs + j]; faster stores)
     bad = False
     for j in range(n_obs):
         col = _column(Zs, Zr, code, row, scale, j, W[j], N)
-        for i in range(N):  # (conservative for float64: bound is a float32 number)
-            bad |= (col[i] > bound) | (col[i] < -bound) | (col[i] != col[i])
+        for i in range(N):  # not |v| <= bound: NaN or out of bounds (conservative for float64)
+            bad |= not (abs(col[i]) <= bound)
         for i in range(N):
-            obs[i, j] = col[i]
+            flat[i * n_obs + j] = col[i]
     if bad:  # NaN -> 0, then clipped to [-bound, bound]
         for i in range(N):
             for j in range(n_obs):
@@ -219,19 +220,17 @@ def outputs(
         return 0, 0
     td = _column(Zs, Zr, code, row, scale, j_td, W[n_obs + 2], N)
     total = _column(Zs, Zr, code, row, scale, j_sum, W[n_obs + 3], N)
-    for i in range(N):
-        failed[i] = (abs(td[i]) > limit) | ~np.isfinite(total[i])
-        trunc[i] = k[i] >= horizon
-    if restart:
-        for i in range(N):
-            if ended[i]:
-                failed[i] = False
-                trunc[i] = False
     n_fail = 0
     n_done = 0
     for i in range(N):
-        n_fail += failed[i]
-        n_done += failed[i] | trunc[i]
+        f = (abs(td[i]) > limit) | ~np.isfinite(total[i])
+        t = k[i] >= horizon
+        if restart and ended[i]:
+            f = t = False
+        failed[i] = f
+        trunc[i] = t
+        n_fail += f
+        n_done += f | t
     if n_fail:
         per_env = penalty.shape[0] > 1
         for i in range(N):

@@ -1,0 +1,212 @@
+"""One-hyperparameter ablations of the SB3 baselines, on paired seeds and episodes.
+
+An ablation changes one key of the shipped agent config (``configs/agents/<algo>.yaml``), e.g.
+``frame_stack`` over 1 and 4, and trains every value from the same training seeds for the same
+budget. Every value is then scored on the same fixed episodes, so the comparison is paired
+twice: by training seed and by episode. The result says whether a change helps, with a CI,
+before it goes into a config that the standard benchmark trains.
+
+All seeds are in :data:`agents.registry.TUNING_SEEDS`. Training seeds come from trial numbers
+:data:`FIRST_TRIAL` on (Optuna studies with fewer trials never use them). The episodes are the
+tuning objective's (:func:`agents.tune.objective_seeds`). An ablation never sees a benchmark
+episode.
+
+``scripts/ablate_agent.py`` runs one from the command line and writes its JSON record.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.registry import ALGOS, ENV_ID
+from agents.stats import paired_difference
+from agents.tune import objective_seeds, trial_seed
+from wing_env.config_core import ConfigError
+from wing_env.resources import config_file
+
+__all__ = ["FIRST_TRIAL", "AblationTask", "ablation_config", "run_ablation", "run_ablation_task"]
+
+log = logging.getLogger(__name__)
+
+#: Training seed k of an ablation is ``trial_seed(FIRST_TRIAL + k)``.
+FIRST_TRIAL = 400
+
+_KEY = re.compile(r"^[a-z_][a-z0-9_]*$")
+
+
+def ablation_config(algo: str, key: str, value: Any) -> str:
+    """The shipped config of ``algo`` with ``key`` set to ``value`` (YAML text).
+
+    The shipped block's line of ``key`` is replaced, or the line is added at the end of the
+    block. The result is validated when training reads it.
+    """
+    if algo not in ALGOS:
+        raise ConfigError(f"algo = {algo!r}: allowed {', '.join(ALGOS)}")
+    if not _KEY.match(key):
+        raise ConfigError(f"key = {key!r}: expected a hyperparameter name (lower case, _)")
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ConfigError(f"{key} = {value!r}: expected an int, a float or a string")
+    text = config_file("agents", algo).read_text(encoding="utf-8")
+    line = f"  {key}: {json.dumps(value)}"
+    lines = [ln for ln in text.splitlines() if not ln.startswith(f"  {key}:")]
+    if not any(ln.startswith(f"{ENV_ID}:") for ln in lines):
+        raise ConfigError(f"shipped {algo} config: no block for {ENV_ID}")
+    return "\n".join(lines + [line]) + "\n"
+
+
+@dataclass(frozen=True)
+class AblationTask:
+    """One training run of an ablation: ``key = value`` from training seed ``seed``."""
+
+    algo: str
+    scenario: str
+    key: str
+    value: Any
+    seed: int
+    timesteps: int | None
+    episodes: int
+    folder: str
+
+
+def run_ablation_task(task: AblationTask) -> dict[str, Any]:
+    """Train (or reuse the finished run) and score it on the objective's episodes."""
+    import torch
+
+    from agents.envs import make_env
+    from agents.evaluate import run_episode
+    from agents.sb3 import SB3Policy, train
+
+    torch.set_num_threads(1)
+    folder = Path(task.folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    config = folder / f"{task.algo}.yaml"
+    text = ablation_config(task.algo, task.key, task.value)
+    if not config.exists() or config.read_text(encoding="utf-8") != text:
+        config.write_text(text, encoding="utf-8")
+    run = train(
+        task.algo,
+        task.scenario,
+        task.seed,
+        task.timesteps,
+        folder / "run",
+        config=config,
+        eval_episodes=1,
+        eval_freq=task.timesteps,
+        progress_bar=False,
+    )
+    env = make_env(task.scenario)
+    policy = SB3Policy(run, task.algo, env=env)
+    returns = [float(run_episode(env, policy, s)["return"]) for s in objective_seeds(task.episodes)]
+    settings = json.loads((run / "run.json").read_text(encoding="utf-8"))
+    return {
+        "value": task.value,
+        "train_seed": task.seed,
+        "timesteps": settings.get("timesteps"),
+        "returns": returns,
+        "mean_return": float(np.mean(returns)),
+    }
+
+
+def run_ablation(
+    algo: str,
+    scenario: str,
+    key: str,
+    values: Sequence[Any],
+    *,
+    seeds: int = 3,
+    timesteps: int | None = None,
+    episodes: int = 10,
+    workdir: str | Path = "runs/ablation",
+    workers: int | None = 1,
+) -> dict[str, Any]:
+    """Train every value of ``key`` from ``seeds`` training seeds; the JSON-able record.
+
+    Parameters
+    ----------
+    algo, scenario : str
+        Algorithm and the scenario trained and scored on.
+    key : str
+        Hyperparameter of the agent config (e.g. ``frame_stack``).
+    values : sequence
+        Its values; the first is the reference the others are compared with.
+    seeds : int
+        Training seeds per value (the same seeds for every value).
+    timesteps : int, optional
+        Budget of every run [env steps] (default: the config's ``n_timesteps``).
+    episodes : int
+        Scoring episodes (the same for every run).
+    workdir : str or Path
+        Where the runs go; a finished run there is reused (train() checks its settings).
+    workers : int, optional
+        Parallel runs (processes); None: one per core.
+
+    Returns
+    -------
+    dict
+        ``runs`` (value, train seed, per-episode returns) and ``comparisons``: per value
+        other than the first, the paired mean return difference against the first over
+        training seeds x episodes with its 95 % bootstrap CI (``helps``: CI above 0).
+    """
+    from agents.executor import make_executor
+
+    if len(values) < 2:
+        raise ConfigError(f"values = {list(values)!r}: need at least two to compare")
+    if seeds < 1 or episodes < 1:
+        raise ConfigError(f"seeds = {seeds}, episodes = {episodes}: must be >= 1")
+    root = Path(workdir)
+    train_seeds = [trial_seed(FIRST_TRIAL + k) for k in range(seeds)]
+    tasks = [
+        AblationTask(
+            algo,
+            scenario,
+            key,
+            v,
+            s,
+            timesteps,
+            episodes,
+            str(root / f"{algo}-{scenario}-{key}-{v}" / f"seed{s}"),
+        )
+        for v in values
+        for s in train_seeds
+    ]
+    ex = make_executor("local", workers)
+    try:
+        runs = ex.map(run_ablation_task, tasks, progress=f"ablation {algo} {key}")
+    finally:
+        ex.close()
+    by_value = {json.dumps(v): [r for r in runs if r["value"] == v] for v in values}
+    ref = np.concatenate([r["returns"] for r in by_value[json.dumps(values[0])]])
+    comparisons = []
+    for v in values[1:]:
+        x = np.concatenate([r["returns"] for r in by_value[json.dumps(v)]])
+        d = paired_difference(x, ref)
+        comparisons.append(
+            {
+                "value": v,
+                "against": values[0],
+                "mean_return": float(np.mean(x)),
+                "reference_mean_return": float(np.mean(ref)),
+                "paired_difference": d.as_dict(),
+                "helps": bool(d.low > 0),
+                "hurts": bool(d.high < 0),
+            }
+        )
+    return {
+        "algo": algo,
+        "scenario": scenario,
+        "key": key,
+        "values": list(values),
+        "train_seeds": train_seeds,
+        "episode_seeds": objective_seeds(episodes),
+        "timesteps": runs[0]["timesteps"],
+        "runs": runs,
+        "comparisons": comparisons,
+    }

@@ -1,0 +1,63 @@
+"""Tests of agents/ablation.py: paired ablations of one agent-config key."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from agents.ablation import FIRST_TRIAL, ablation_config, run_ablation
+from agents.registry import ENV_ID, TUNING_SEEDS
+from agents.tune import objective_seeds, trial_seed
+from wing_env.config_core import ConfigError
+
+
+def test_config_replaces_or_adds_the_key():
+    block = yaml.safe_load(ablation_config("ppo", "learning_rate", 0.001))[ENV_ID]
+    assert block["learning_rate"] == 0.001
+    assert block["n_envs"] == 8  # the rest of the shipped block is kept
+    block = yaml.safe_load(ablation_config("sac", "frame_stack", 4))[ENV_ID]
+    assert block["frame_stack"] == 4
+
+
+@pytest.mark.parametrize(
+    ("algo", "key", "value", "match"),
+    [
+        ("a2c", "gamma", 0.9, "algo"),
+        ("ppo", "Bad Key", 1, "key"),
+        ("ppo", "gamma", [0.9], "gamma"),
+        ("ppo", "gamma", True, "gamma"),
+    ],
+)
+def test_config_refuses_bad_input(algo, key, value, match):
+    with pytest.raises(ConfigError, match=match):
+        ablation_config(algo, key, value)
+
+
+def test_seeds_are_in_the_tuning_range_and_not_a_study_trial():
+    seed = trial_seed(FIRST_TRIAL)
+    assert seed in range(TUNING_SEEDS.start, TUNING_SEEDS.stop)
+    assert seed not in objective_seeds(1000)
+
+
+def test_ablation_is_paired_and_reuses_finished_runs(tmp_path):
+    kw = dict(seeds=1, timesteps=128, episodes=2, workdir=tmp_path, workers=1)
+    rec = run_ablation("ppo", "gust", "learning_rate", [0.0003, 0.003], **kw)
+    assert [r["value"] for r in rec["runs"]] == [0.0003, 0.003]
+    assert rec["runs"][0]["train_seed"] == rec["runs"][1]["train_seed"]  # paired by seed
+    assert all(len(r["returns"]) == 2 for r in rec["runs"])
+    (c,) = rec["comparisons"]
+    d = c["paired_difference"]
+    assert d["n"] == 2
+    expected = c["mean_return"] - c["reference_mean_return"]
+    assert d["estimate"] == pytest.approx(expected)
+    evals = sorted(tmp_path.rglob("evaluations.npz"))
+    counts = [len(np.load(f)["timesteps"]) for f in evals]
+    again = run_ablation("ppo", "gust", "learning_rate", [0.0003, 0.003], **kw)
+    assert again["runs"] == rec["runs"]  # the same runs, not retrained
+    assert [len(np.load(f)["timesteps"]) for f in evals] == counts  # no training steps
+
+
+def test_ablation_needs_two_values(tmp_path):
+    with pytest.raises(ConfigError, match="values"):
+        run_ablation("ppo", "gust", "gamma", [0.9], workdir=tmp_path)
