@@ -6,8 +6,11 @@ A file ``configs/agents/<algo>.yaml`` holds one block per env id; the block of
 by the algorithm's block class below: unknown keys are errors that list the allowed ones,
 numbers are strict (``true`` is not a count, ``"2.5"`` is not a number, ``.inf`` is rejected),
 counts are integers, and every value has a range. ``n_timesteps`` may be written as a float
-(rl-zoo3 writes ``!!float 3e5``) but must be a whole number. ``policy_kwargs`` is rl-zoo3's
-``"dict(...)"`` string, parsed without ``eval`` and validated the same way.
+(rl-zoo3 writes ``!!float 3e5``) but must be a whole number. ``frame_stack`` (rl-zoo3's key,
+1 to 16, default 1: none) stacks the last K observations as the policy's input
+(:func:`agents.sb3.train` wraps SB3's ``VecFrameStack`` around ``VecNormalize``).
+``policy_kwargs`` is rl-zoo3's ``"dict(...)"`` string, parsed without ``eval`` and validated
+the same way.
 
 Errors are :class:`wing_env.config.ConfigError` (a ``ValueError``): one line naming the file,
 the key, the value and the allowed range.
@@ -34,6 +37,7 @@ from wing_env.resources import config_file
 
 __all__ = [
     "ENV_ID",
+    "MAX_FRAME_STACK",
     "PPOHyperparameters",
     "PolicyKwargs",
     "SACHyperparameters",
@@ -42,6 +46,9 @@ __all__ = [
     "parse_policy_kwargs",
 ]
 
+
+#: Most observations ``frame_stack`` may stack [frames].
+MAX_FRAME_STACK = 16
 
 #: Largest ``policy_kwargs`` string parsed [characters].
 MAX_POLICY_KWARGS_LENGTH = 2000
@@ -86,6 +93,9 @@ class _Common(Block):
     use_sde: bool = Field(False, description="generalized state-dependent exploration")
     sde_sample_freq: int = Field(-1, ge=-1, le=1_000_000, description="gSDE resampling [steps]")
     stats_window_size: int = Field(100, ge=1, le=1_000_000, description="episodes in the log mean")
+    frame_stack: int = Field(
+        1, ge=1, le=MAX_FRAME_STACK, description="observations stacked (1: none) [frames]"
+    )
 
     @field_validator("n_timesteps")
     @classmethod

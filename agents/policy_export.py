@@ -25,15 +25,20 @@ manifest :data:`wing_env.report.io.MARKER`) with two files:
     ``shape``, ``dtype``, ``low``, ``high``; ``net_arch`` (hidden sizes), ``activation``
     (hidden layers: one of :data:`ACTIVATIONS`), ``output`` (``clip`` or ``tanh``),
     ``normalize`` (null, or VecNormalize's observation ``mean``, ``var``, ``clip_obs``,
-    ``epsilon``); ``training`` (``settings_sha256``, ``seed``, ``timesteps`` from ``run.json``
-    where present, and the model's ``num_timesteps``); ``policy_sha256`` (SHA-256 of
-    ``policy.npz``).
+    ``epsilon``); ``frame_stack`` (K, only when K > 1: absent means 1, so files of policies
+    without a history are unchanged); ``training`` (``settings_sha256``, ``seed``,
+    ``timesteps`` from ``run.json`` where present, and the model's ``num_timesteps``);
+    ``policy_sha256`` (SHA-256 of ``policy.npz``).
 
-The action of an observation ``o`` (float32, shape ``observation.shape``):
+The action of an observation ``o`` (float32, shape ``observation.shape``, the scenario's single
+observation):
 
 1. ``z = clip((o - mean) / sqrt(var + epsilon), -clip_obs, clip_obs)`` in float64 (as SB3's
    ``VecNormalize``), then rounded to float32 (as SB3 feeds its policy); no-op without
    ``normalize``;
+   with ``frame_stack`` K > 1 the input is ``h = [z_{t-K+1}, ..., z_t]`` (K x n values, oldest
+   first), the frames before the episode's first observation zero (SB3's ``VecFrameStack``
+   around ``VecNormalize``; :meth:`ExportedPolicy.reset` clears the history);
 2. ``h = act(w_i h + b_i)`` for each hidden layer, then ``y = w_L h + b_L``, in float64 with
    each dot product an elementwise product summed by numpy (no BLAS: one thread, a summation
    order that does not depend on threads or BLAS kernels);
@@ -64,6 +69,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.hyperparams import MAX_FRAME_STACK
 from agents.registry import ALGOS, ENV_ID
 from agents.sb3_artefacts import first_line, read_json, read_run_settings, regular_file
 from wing_env.report.io import (
@@ -359,6 +365,11 @@ def export_policy(
             "clip_obs": float(pol._clip),
             "epsilon": float(pol._eps),
         }
+    if linears[0].in_features != pol.frame_stack * obs_sig["shape"][0]:  # pragma: no cover
+        raise ArtefactError(
+            f"{where}: the actor takes {linears[0].in_features} inputs, not frame_stack "
+            f"{pol.frame_stack} x {obs_sig['shape'][0]} observations"
+        )
     training = {"num_timesteps": int(pol.model.num_timesteps)}
     for key in ("settings_sha256", "seed", "timesteps"):
         if key in settings:
@@ -376,6 +387,7 @@ def export_policy(
         "activation": activation,
         "output": _OUTPUTS[algo],
         "normalize": normalize,
+        **({"frame_stack": pol.frame_stack} if pol.frame_stack > 1 else {}),
         "training": training,
         "policy_sha256": _sha256(npz),
     }
@@ -488,12 +500,18 @@ def _read_meta(path: Path) -> dict[str, Any]:
             v = norm.get(key)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < 1e300:
                 raise ArtefactError(f"{where}: normalize.{key} = {_short(v)}: must be a number > 0")
+    k = data.get("frame_stack", 1)
+    if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_FRAME_STACK:
+        raise ArtefactError(
+            f"{where}: frame_stack = {_short(k)}: allowed integers 1 to {MAX_FRAME_STACK}"
+        )
+    data["_frame_stack"] = k
     if not isinstance(data.get("training", {}), dict):
         raise ArtefactError(f"{where}: training: expected an object")
     sha = data.get("policy_sha256")
     if not isinstance(sha, str) or len(sha) != 64 or any(c not in "0123456789abcdef" for c in sha):
         raise ArtefactError(f"{where}: policy_sha256 = {_short(sha)}: expected 64 hex digits")
-    data["_sizes"] = [n_obs, *arch, n_act]
+    data["_sizes"] = [k * n_obs, *arch, n_act]
     return data
 
 
@@ -570,6 +588,11 @@ class ExportedPolicy:
         Run on another scenario when the observation spaces match exactly.
     trust_pickle : bool
         Accepted for the registry's uniform call; nothing here is ever unpickled.
+
+    Notes
+    -----
+    A policy with ``frame_stack`` K > 1 keeps the last K normalised observations (module notes);
+    :meth:`reset` zero-fills them and :meth:`act` must be called once per env step.
     """
 
     needs_state = False
@@ -613,22 +636,43 @@ class ExportedPolicy:
             self._clip = float(norm["clip_obs"])
             self._eps = float(norm["epsilon"])
         self._shape = tuple(meta["observation"]["shape"])
+        self.frame_stack = int(meta["_frame_stack"])
+        # the last frame_stack normalised observations, oldest first (float32, as VecFrameStack)
+        self._history = np.zeros(self.frame_stack * self._shape[0], dtype=np.float32)
 
     def reset(self, seed: int | None = None, info: dict[str, Any] | None = None) -> None:
-        """Stateless policy: nothing to reset."""
+        """Start an episode: the frame history (``frame_stack`` > 1) is zero-filled."""
+        self._history[:] = 0.0
 
     def observe_state(self, x: np.ndarray) -> None:
         """Not used."""
 
-    def actions(self, obs: np.ndarray) -> np.ndarray:
-        """Deterministic actions of a batch ``(n, n_obs)`` of observations -> ``(n, n_act)``."""
+    def _normalised(self, obs: np.ndarray) -> np.ndarray:
+        """Step 1 of the module notes on a batch ``(n, n_obs)``: float32 ``z``."""
         o = np.asarray(obs, dtype=np.float32)
         if o.ndim != 2 or o.shape[1:] != self._shape:
             raise ValueError(f"obs shape {o.shape}: expected (n, {self._shape[0]})")
         x = o.astype(np.float64)
         if self._mean is not None:
             x = np.clip((x - self._mean) / np.sqrt(self._var + self._eps), -self._clip, self._clip)
-        h = x.astype(np.float32).astype(np.float64)
+        return x.astype(np.float32)
+
+    def actions(self, obs: np.ndarray) -> np.ndarray:
+        """Deterministic actions of a batch ``(n, n_obs)`` of observations -> ``(n, n_act)``.
+
+        Only for policies without a frame history (``frame_stack`` 1): each row is acted on
+        alone. A policy with ``frame_stack`` > 1 acts one step at a time (:meth:`act`).
+        """
+        if self.frame_stack != 1:
+            raise ValueError(
+                f"frame_stack = {self.frame_stack}: a policy with a frame history acts one "
+                "step at a time (act)"
+            )
+        return self._forward(self._normalised(obs))
+
+    def _forward(self, z: np.ndarray) -> np.ndarray:
+        """Steps 2-3 of the module notes on a batch of float32 network inputs."""
+        h = z.astype(np.float64)
         last = len(self.layers) - 1
         for i, (w, b) in enumerate(self.layers):
             # elementwise products summed by numpy: no BLAS, no thread-dependent order
@@ -643,5 +687,15 @@ class ExportedPolicy:
         return np.clip(a.astype(np.float32), -1.0, 1.0)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """Observation -> deterministic action, shape (1,), float32, in [-1, 1]."""
-        return self.actions(np.asarray(obs, dtype=np.float32).reshape(1, -1))[0]
+        """Observation -> deterministic action, shape (1,), float32, in [-1, 1].
+
+        With ``frame_stack`` > 1, call it once per env step, after :meth:`reset`.
+        """
+        o = np.asarray(obs, dtype=np.float32).reshape(1, -1)
+        if self.frame_stack == 1:
+            return self.actions(o)[0]
+        z = self._normalised(o)[0]
+        n, h = self._shape[0], self._history
+        h[:-n] = h[n:]  # drop the oldest frame (numpy handles the overlap)
+        h[-n:] = z
+        return self._forward(h[None, :])[0]

@@ -3,6 +3,9 @@
 Hyperparameters come from ``wing_env/configs/agents/<algo>.yaml`` in rl-zoo3's format: one block per
 env id with ``n_envs``, ``n_timesteps``, ``policy``, ``normalize`` and the algorithm's keyword
 arguments (``policy_kwargs`` as rl-zoo3's ``"dict(...)"`` string, parsed without eval).
+``frame_stack: K`` (rl-zoo3's key, 1 to 16; default 1) wraps SB3's ``VecFrameStack(venv, K)``
+around ``VecNormalize`` for training and callback evaluation, as rl-zoo3 does: the policy sees
+the last K normalised observations; :class:`SB3Policy` keeps the same history.
 
 Run folder (``runs/<algo>-<scenario>`` by default; one per algorithm, another algorithm's is
 refused)::
@@ -71,7 +74,14 @@ from agents.sb3_artefacts import (
 from wing_env.config_core import ConfigError
 from wing_env.report.io import ArtefactError
 
-__all__ = ["ALGOS", "SB3Policy", "load_hyperparameters", "train"]
+__all__ = [
+    "ALGOS",
+    "SB3Policy",
+    "load_hyperparameters",
+    "run_frame_stack",
+    "stacked_space",
+    "train",
+]
 
 log = logging.getLogger(__name__)
 
@@ -246,9 +256,12 @@ def train(
             raise ConfigError(f"{name} = {value}: must be >= 1")
     policy = hp.pop("policy", "MlpPolicy")
     normalize = bool(hp.pop("normalize", True))
+    frame_stack = int(hp.pop("frame_stack", 1))
     if hp.get("noise_type") is not None:
         hp["noise_std"] = float(hp.get("noise_std", 0.1))
     recorded_hp = dict(hp)  # JSON-able: the config's keys as given (SB3 defaults for the rest)
+    if frame_stack != 1:  # recorded (and hashed) only when stacking: older runs keep their hash
+        recorded_hp["frame_stack"] = frame_stack
     noise_type = hp.pop("noise_type", None)
     noise_std = float(hp.pop("noise_std", 0.1))
     if noise_type is not None:
@@ -297,6 +310,7 @@ def train(
     eval_env = VecMonitor(DummyVecEnv([lambda: make_env(scenario)]))  # same wrappers as venv
     if normalize:
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
+    eval_env = _stack_frames(eval_env, frame_stack)
     try:
         import tensorboard  # noqa: F401
 
@@ -306,13 +320,24 @@ def train(
     found = checkpoints(out) if existing else []
     if found:
         model, venv = _resume(
-            out, found, algo, base_venv, hp, policy, normalize, trust_pickle, tb, on_policy
+            out,
+            found,
+            algo,
+            base_venv,
+            hp,
+            policy,
+            normalize,
+            frame_stack,
+            trust_pickle,
+            tb,
+            on_policy,
         )
         log.info("resuming %s from %d steps", out, model.num_timesteps)
     else:
         venv = base_venv
         if normalize:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=hp.get("gamma", 0.99))
+        venv = _stack_frames(venv, frame_stack)
         model = cls(policy, venv, seed=seed, verbose=0, tensorboard_log=tb, **hp)
     start = model.num_timesteps
     callbacks = CallbackList(
@@ -346,7 +371,22 @@ def train(
     return out
 
 
-def _resume(out, found, algo, base_venv, hp, policy, normalize, trust_pickle, tb, on_policy):
+def _stack_frames(venv, frame_stack: int):
+    """``VecFrameStack(venv, frame_stack)`` outside VecNormalize, as rl-zoo3; 1: ``venv`` itself.
+
+    The policy then sees the last ``frame_stack`` (normalised) observations, oldest first,
+    zeros before the episode's first one (SB3's ``StackedObservations``).
+    """
+    if frame_stack == 1:
+        return venv
+    from stable_baselines3.common.vec_env import VecFrameStack
+
+    return VecFrameStack(venv, frame_stack)
+
+
+def _resume(
+    out, found, algo, base_venv, hp, policy, normalize, frame_stack, trust_pickle, tb, on_policy
+):
     """Load the newest usable checkpoint: (model, venv); corrupt ones are skipped with a warning.
 
     A checkpoint is usable when its model zip, its VecNormalize statistics (``normalize``) and
@@ -366,6 +406,7 @@ def _resume(out, found, algo, base_venv, hp, policy, normalize, trust_pickle, tb
                         f"{stats_path(path).name} are missing"
                     )
                 venv = apply_vecnormalize_stats(stats, base_venv)
+            venv = _stack_frames(venv, frame_stack)
             model = load_model(
                 path,
                 algo,
@@ -463,10 +504,46 @@ def _save_checkpoint(model, folder: Path, suffix: str) -> None:
         prune_replay_buffers(folder)
 
 
+def run_frame_stack(settings: dict[str, Any], where: str) -> int:
+    """The ``frame_stack`` a ``run.json`` records (its hyperparameters; absent: 1).
+
+    Raises
+    ------
+    wing_env.report.io.ArtefactError
+        A recorded value that is not an integer in ``[1, MAX_FRAME_STACK]``.
+    """
+    from agents.hyperparams import MAX_FRAME_STACK
+
+    hp = settings.get("hyperparameters")
+    k = hp.get("frame_stack", 1) if isinstance(hp, dict) else 1
+    if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_FRAME_STACK:
+        raise ArtefactError(
+            f"{where}: run.json frame_stack = {k!r}: allowed integers 1 to {MAX_FRAME_STACK}"
+        )
+    return k
+
+
+def stacked_space(space, frame_stack: int):
+    """The observation space of ``frame_stack`` stacked observations, as SB3's VecFrameStack.
+
+    ``space`` itself when ``frame_stack`` is 1.
+    """
+    if frame_stack == 1:
+        return space
+    from stable_baselines3.common.vec_env.stacked_observations import StackedObservations
+
+    return StackedObservations(1, frame_stack, space).stacked_observation_space
+
+
 class SB3Policy:
     """A trained SB3 policy with its VecNormalize statistics, as a controller.
 
-    Loading runs no code from the files (``agents.sb3_artefacts``).
+    Loading runs no code from the files (``agents.sb3_artefacts``). A run trained with
+    ``frame_stack: K`` (K > 1; ``run.json``'s hyperparameters) keeps the history SB3's
+    ``VecFrameStack`` gave it in training: each new observation is normalised with the stored
+    statistics and appended to the last K - 1 normalised ones (oldest first); :meth:`reset`
+    fills the history with zeros, so an episode's first input is ``K - 1`` zero frames and its
+    first observation, as ``VecFrameStack`` at an episode start.
 
     Parameters
     ----------
@@ -492,7 +569,8 @@ class SB3Policy:
     ------
     wing_env.report.io.ArtefactError
         Files missing or corrupt; a model of another algorithm (``run.json``'s ``algo``, or the
-        model's policy class); observations of another shape; another scenario (see above).
+        model's policy class); observations of another shape (``frame_stack`` times the
+        scenario's); another scenario (see above).
     """
 
     needs_state = False
@@ -536,11 +614,14 @@ class SB3Policy:
             scenario = settings["scenario"]
         shown = _scenario_of(env, scenario)
         where = f"model {model_path}"
+        self.frame_stack = run_frame_stack(settings, where)
+        space = stacked_space(env.observation_space, self.frame_stack)
         trained_shape = _model_obs_shape(data)
-        if trained_shape is not None and trained_shape != tuple(env.observation_space.shape):
+        if trained_shape is not None and trained_shape != tuple(space.shape):
+            stacked = f" ({self.frame_stack} stacked frames)" if self.frame_stack > 1 else ""
             raise ArtefactError(
                 f"{where}: trained on observations of shape {trained_shape}, scenario "
-                f"{shown!r} gives {tuple(env.observation_space.shape)}"
+                f"{shown!r} gives {tuple(space.shape)}{stacked}"
             )
         if check_scenario(settings.get("scenario"), None, shown, where, allow_other_scenario):
             from agents.evaluate import make_env
@@ -554,7 +635,7 @@ class SB3Policy:
         self.model = load_model(
             model_path,
             algo,
-            observation_space=env.observation_space,
+            observation_space=space,
             action_space=env.action_space,
             policy=settings.get("policy", "MlpPolicy"),
             trust_pickle=trust_pickle,
@@ -568,22 +649,35 @@ class SB3Policy:
             self._clip = stats["clip_obs"]
             self._eps = stats["epsilon"]
         self.deterministic = deterministic
+        self._n_obs = int(np.prod(env.observation_space.shape))
+        # the last frame_stack normalised observations, oldest first (float32, as VecFrameStack)
+        self._history = np.zeros(self._n_obs * self.frame_stack, dtype=np.float32)
         # evaluation only: the policy stays in eval mode (SB3's predict() switches it at every
         # call, a recursive module walk that costs more than the forward pass of a small MLP)
         self.model.policy.set_training_mode(False)
 
     def reset(self, seed: int | None = None, info: dict[str, Any] | None = None) -> None:
-        """Stateless policy: nothing to reset."""
+        """Start an episode: the frame history (``frame_stack`` > 1) is zero-filled."""
+        self._history[:] = 0.0
 
     def observe_state(self, x: np.ndarray) -> None:
         """Not used."""
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """Normalised observation -> deterministic policy action."""
+        """Observation -> normalised (then stacked with the history) -> deterministic action.
+
+        With ``frame_stack`` > 1, call it once per env step, after :meth:`reset`.
+        """
         o = np.asarray(obs, dtype=np.float64)
         if self._mean is not None:
             o = np.clip((o - self._mean) / np.sqrt(self._var + self._eps), -self._clip, self._clip)
-        return np.clip(self._predict(o.astype(np.float32)).reshape(1), -1.0, 1.0)
+        z = o.astype(np.float32)
+        if self.frame_stack > 1:
+            n, h = self._n_obs, self._history
+            h[:-n] = h[n:]  # drop the oldest frame (numpy handles the overlap)
+            h[-n:] = z.ravel()
+            z = h.copy()
+        return np.clip(self._predict(z).reshape(1), -1.0, 1.0)
 
     def _predict(self, obs: np.ndarray) -> np.ndarray:
         """``model.predict(obs, deterministic)`` without its per-call overhead (same numbers).

@@ -617,12 +617,17 @@ def run_settings_record(settings: dict[str, Any]) -> dict[str, Any]:
     return {**plain, "settings_sha256": settings_sha256(plain)}
 
 
+#: Hyperparameters ``run.json`` records only when not their default (so that runs which do not
+#: use them keep the hash they had before the key existed); a difference shows the default.
+OMITTED_DEFAULTS: dict[str, Any] = {"frame_stack": 1}
+
+
 def _flat(settings: dict[str, Any]) -> dict[str, Any]:
     """Hashed settings with ``hyperparameters`` spread out (their names are unique)."""
     out = {k: settings[k] for k in HASHED_SETTINGS if k in settings and k != "hyperparameters"}
     hp = settings.get("hyperparameters")
     if isinstance(hp, dict):
-        out.update(hp)
+        out.update({**OMITTED_DEFAULTS, **hp})
     return out
 
 

@@ -128,3 +128,62 @@ def test_policy_fast_path_matches_sb3_predict(algo, tmp_path):
         obs = (3.0 * rng.standard_normal(pol.model.observation_space.shape)).astype(np.float32)
         ref, _ = pol.model.predict(obs, deterministic=True)
         np.testing.assert_array_equal(pol._predict(obs), np.asarray(ref, dtype=np.float32))
+
+
+def _episode(policy, raw, reset=True):
+    if reset:
+        policy.reset(7, {})
+    return np.array([policy.act(o) for o in raw])
+
+
+def test_frame_stack_policy_equals_sb3_on_vec_frame_stack(stacked_run, stacked_reference):
+    settings = json.loads((stacked_run / "run.json").read_text())
+    assert settings["hyperparameters"]["frame_stack"] == 3
+    raw, expected = stacked_reference
+    assert len(raw) > 10
+    pol = SB3Policy(stacked_run, algo="ppo")
+    assert pol.frame_stack == 3
+    assert pol.model.observation_space.shape == (3 * raw[0].size,)
+    # trained and evaluated through VecFrameStack: the saved normalisation is single-frame
+    assert np.shape(pol._mean) == raw[0].shape
+    got = _episode(pol, raw)
+    np.testing.assert_allclose(got, np.asarray(expected), rtol=0, atol=1e-5)
+    assert np.ptp(got) > 0  # not a constant policy: the comparison means something
+    # a policy shown only the newest frame (zeros before it) acts the same at the first step
+    # only: the agreement above checks the history, not just the newest observation
+    newest_only = []
+    for o in raw:
+        pol.reset()
+        newest_only.append(pol.act(o))
+    newest_only = np.array(newest_only)
+    np.testing.assert_array_equal(newest_only[0], got[0])
+    assert np.max(np.abs(newest_only[1:] - got[1:])) > 1e-4
+
+
+def test_frame_stack_history_is_cleared_by_reset(stacked_run, stacked_reference):
+    raw, _ = stacked_reference
+    pol = SB3Policy(stacked_run, algo="ppo")
+    first = _episode(pol, raw)
+    np.testing.assert_array_equal(_episode(pol, raw), first)  # the same episode, the same actions
+    carried = _episode(pol, raw, reset=False)  # the previous episode's frames still in the stack
+    assert np.any(carried[:2] != first[:2])
+    # run_episode resets the controller: two evaluations of one seed are identical
+    env = make_env("gust")
+    a, b = run_episode(env, pol, seed=4), run_episode(env, pol, seed=4)
+    np.testing.assert_array_equal(a["control_moment"], b["control_moment"])
+
+
+def test_frame_stack_run_refuses_single_frame_observations(stacked_run, tmp_path):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(stacked_run, copy)
+    rec = json.loads((copy / "run.json").read_text())
+    del rec["hyperparameters"]["frame_stack"]  # as if trained without stacking
+    (copy / "run.json").write_text(json.dumps(rec))
+    with pytest.raises(ValueError, match=r"shape \(\d+,\), scenario 'gust' gives \(\d+,\)"):
+        SB3Policy(copy, algo="ppo")
+    rec["hyperparameters"]["frame_stack"] = 17
+    (copy / "run.json").write_text(json.dumps(rec))
+    with pytest.raises(ValueError, match="frame_stack = 17: allowed integers 1 to 16"):
+        SB3Policy(copy, algo="ppo")
