@@ -8,7 +8,9 @@ numbers are strict (``true`` is not a count, ``"2.5"`` is not a number, ``.inf``
 counts are integers, and every value has a range. ``n_timesteps`` may be written as a float
 (rl-zoo3 writes ``!!float 3e5``) but must be a whole number. ``frame_stack`` (rl-zoo3's key,
 1 to 16, default 1: none) stacks the last K observations as the policy's input
-(:func:`agents.sb3.train` wraps SB3's ``VecFrameStack`` around ``VecNormalize``).
+(:func:`agents.sb3.train` wraps SB3's ``VecFrameStack`` around ``VecNormalize``); SAC and TD3
+take it only with ``normalize: false`` (their replay buffer stores VecNormalize's unnormalised
+single frame, stable-baselines3 issue #693).
 ``policy_kwargs`` is rl-zoo3's ``"dict(...)"`` string, parsed without ``eval`` and validated
 the same way.
 
@@ -226,7 +228,8 @@ def load_hyperparameters(algo: str, path: str | Path | None = None) -> dict[str,
     ------
     ConfigError
         Unknown algorithm, unreadable file, bad YAML, a missing or non-mapping block, an unknown
-        key (the message lists the allowed ones) or a value of the wrong type or range.
+        key (the message lists the allowed ones) or a value of the wrong type or range;
+        ``frame_stack`` > 1 with ``normalize: true`` for SAC or TD3.
     """
     if algo not in _MODELS:
         raise ConfigError(f"algo = {short_repr(algo)}: allowed {', '.join(_MODELS)}")
@@ -241,6 +244,14 @@ def load_hyperparameters(algo: str, path: str | Path | None = None) -> dict[str,
             f"{where}: {ENV_ID} = {short_repr(block)}: expected a mapping of hyperparameters"
         )
     hp = validate_block(_MODELS[algo], block, what="agent config", source=str(path))
+    if algo != "ppo" and hp.frame_stack > 1 and hp.normalize:
+        # SB3's off-policy algorithms store VecNormalize.get_original_obs() (one frame) in the
+        # replay buffer, which holds stacked frames: stable-baselines3 issue #693
+        raise ConfigError(
+            f"{where}: frame_stack = {hp.frame_stack} with normalize = true: {algo} cannot "
+            "train on VecFrameStack(VecNormalize) (SB3 issue #693); allowed frame_stack 1, or "
+            "normalize: false"
+        )
     out = hp.model_dump(exclude_unset=True)
     out["n_envs"], out["n_timesteps"] = hp.n_envs, hp.n_timesteps
     if hp.policy_kwargs is not None:

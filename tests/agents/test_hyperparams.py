@@ -40,6 +40,14 @@ def _write(tmp_path, body):
         ("ppo", 'n_envs: 1\nn_timesteps: 10\npolicy_kwargs: "dict(net_arch=[0])"', "net_arch"),
         ("sac", "n_envs: 1\nn_timesteps: 10\nbuffer_size: 1e9", "buffer_size = 1000000000.0"),
         ("td3", "n_envs: 1\nn_timesteps: 10\nnoise_type: ou", "noise_type = 'ou'"),
+        ("ppo", "n_envs: 1\nn_timesteps: 10\nframe_stack: 0", "frame_stack = 0: Input should"),
+        ("ppo", "n_envs: 1\nn_timesteps: 10\nframe_stack: 17", "frame_stack = 17: Input should"),
+        ("ppo", "n_envs: 1\nn_timesteps: 10\nframe_stack: 0", "(allowed: >= 1 and <= 16)"),
+        ("ppo", "n_envs: 1\nn_timesteps: 10\nframe_stack: 17", "(allowed: >= 1 and <= 16)"),
+        ("ppo", "n_envs: 1\nn_timesteps: 10\nframe_stack: x", "frame_stack = 'x': expected an int"),
+        ("sac", "n_envs: 1\nn_timesteps: 10\nframe_stack: 2.0", "frame_stack = 2.0: expected an"),
+        ("sac", "n_envs: 1\nn_timesteps: 10\nframe_stack: 2", "frame_stack = 2 with normalize"),
+        ("td3", "n_envs: 1\nn_timesteps: 10\nframe_stack: 3", "SB3 issue #693"),
     ],
 )
 def test_bad_blocks_are_one_line_errors(tmp_path, algo, body, message):
@@ -71,3 +79,14 @@ def test_policy_kwargs_parser():
     for bad in ("dict(act=__import__('os'))", "dict(**x)", "{[1]: 2}", "dict(", "x" * 3000):
         with pytest.raises(ConfigError, match="policy_kwargs"):
             parse_policy_kwargs(bad)
+
+
+def test_frame_stack_is_read_and_optional(tmp_path):
+    assert "frame_stack" not in load_hyperparameters("ppo")  # the shipped files do not stack
+    base = "n_envs: 1\nn_timesteps: 10"
+    assert (
+        load_hyperparameters("ppo", _write(tmp_path, f"{base}\nframe_stack: 4"))["frame_stack"] == 4
+    )
+    # off-policy algorithms stack only unnormalised observations
+    hp = load_hyperparameters("sac", _write(tmp_path, f"{base}\nnormalize: false\nframe_stack: 2"))
+    assert hp["frame_stack"] == 2 and hp["normalize"] is False

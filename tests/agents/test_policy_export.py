@@ -193,6 +193,18 @@ def _tamper_cases():
         "other_env": (other_env, "env_id = 'CartPole-v1'"),
         "nan_mean": (nan_mean, "non-finite"),
         "npz_gone": (npz_gone, "not found"),
+        "frame_stack_zero": (
+            lambda f: _rewrite(f, meta_update={"frame_stack": 0}),
+            "frame_stack = 0: allowed integers 1 to 16",
+        ),
+        "frame_stack_bool": (
+            lambda f: _rewrite(f, meta_update={"frame_stack": True}),
+            "frame_stack = True: allowed integers 1 to 16",
+        ),
+        "frame_stack_mismatch": (  # the weights take one frame, not two
+            lambda f: _rewrite(f, meta_update={"frame_stack": 2}),
+            "w0: float32 \\(16, 7\\), expected float32 \\(16, 14\\)",
+        ),
     }
 
 
@@ -228,3 +240,39 @@ def test_refusals_of_algorithm_observation_and_scenario(tiny_policies):
         other = make_env("gust", overrides=(override,))
         with pytest.raises(ArtefactError, match=f"another observation space.*({field})"):
             ExportedPolicy(folder, "ppo", env=other, scenario="gust")
+
+
+def test_frame_stack_policy_exports_its_history(stacked_run, stacked_reference, tmp_path):
+    raw, expected = stacked_reference
+    folder = export_policy(stacked_run, tmp_path / "p")
+    meta = json.loads((folder / "policy.json").read_text())
+    assert meta["frame_stack"] == 3
+    # the observation block and the statistics are the scenario's single frame
+    assert meta["observation"]["shape"] == [7] and len(meta["normalize"]["mean"]) == 7
+    with np.load(folder / "policy.npz", allow_pickle=False) as npz:
+        assert npz["w0"].shape == (16, 21)
+    env = make_env("gust")
+    pol = ExportedPolicy(folder, algo="ppo", env=env)
+    assert pol.frame_stack == 3
+    pol.reset(7, {})
+    got = np.array([pol.act(o) for o in raw])
+    np.testing.assert_allclose(got, np.asarray(expected), rtol=0, atol=1e-5)
+    ref = SB3Policy(stacked_run, algo="ppo", env=env)
+    ref.reset(7, {})
+    np.testing.assert_allclose(got, [ref.act(o) for o in raw], rtol=0, atol=2e-6)
+    # reset clears the history: the same episode twice gives the same actions, bitwise
+    pol.reset(7, {})
+    np.testing.assert_array_equal([pol.act(o) for o in raw], got)
+    carried = np.array([pol.act(o) for o in raw[:2]])  # no reset: the old frames remain
+    assert np.any(carried != got[:2])
+    a, b = run_episode(env, pol, seed=4), run_episode(env, pol, seed=4)
+    np.testing.assert_array_equal(a["control_moment"], b["control_moment"])
+    with pytest.raises(ValueError, match="frame_stack = 3: .* one step at a time"):
+        pol.actions(np.asarray(raw[:2]))
+
+
+def test_single_frame_policies_record_no_frame_stack(tiny_policies):
+    for folder in tiny_policies.values():
+        meta = json.loads((folder / "policy.json").read_text())
+        assert "frame_stack" not in meta  # files of policies without a history are unchanged
+        assert ExportedPolicy(folder).frame_stack == 1

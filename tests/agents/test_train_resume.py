@@ -211,3 +211,56 @@ def test_short_runs_make_few_evaluations(tmp_path):
     rollout = load_hyperparameters("ppo")["n_steps"]  # one env
     with np.load(out / "eval" / "evaluations.npz", allow_pickle=False) as z:
         assert list(z["timesteps"]) == [rollout]  # one rollout, one evaluation
+
+
+def test_frame_stack_is_a_recorded_setting_and_resumes(tmp_path, monkeypatch):
+    import json
+
+    import numpy as np
+
+    import agents.sb3 as sb3
+    from wing_env.config_core import ConfigError
+
+    def config(name, extra=""):  # SAC stacks frames only without VecNormalize (SB3 #693)
+        path = tmp_path / name
+        path.write_text(SAC_TINY.replace("normalize: true", "normalize: false") + extra)
+        return path
+
+    kw = dict(checkpoint_freq=10, eval_freq=10**6, eval_episodes=1, progress_bar=False)
+    stacked, plain, one = (
+        config("k2.yaml", "  frame_stack: 2\n"),
+        config("k.yaml"),
+        config("k1.yaml", "  frame_stack: 1\n"),
+    )
+    real = sb3._save_checkpoint
+
+    def save_then_die(model, folder, suffix):
+        real(model, folder, suffix)
+        if model.num_timesteps >= 10:
+            raise Killed
+
+    monkeypatch.setattr(sb3, "_save_checkpoint", save_then_die)
+    with pytest.raises(Killed):
+        sb3.train("sac", "gust", 0, 20, tmp_path / "s", config=stacked, **kw)
+    monkeypatch.setattr(sb3, "_save_checkpoint", real)
+    out = tmp_path / "s"
+    rec = json.loads((out / "run.json").read_text())
+    assert rec["hyperparameters"]["frame_stack"] == 2
+    with pytest.raises(ConfigError) as e:  # the same folder without stacking: refused
+        sb3.train("sac", "gust", 0, 20, out, config=plain, **kw)
+    msg = str(e.value)
+    assert "\n" not in msg and "frame_stack 2 -> 1" in msg and "--restart" in msg
+    # resumed with its own frame_stack: the stacked env, model and replay buffer fit
+    assert sb3.latest_checkpoint(out)[0] == 10
+    sb3.train("sac", "gust", 0, 20, out, config=stacked, **kw)
+    assert sb3.latest_checkpoint(out)[0] == 20
+    with np.load(out / "checkpoints" / "replay_buffer_20_steps.npz", allow_pickle=False) as z:
+        assert z["observations"].shape[-1] == 2 * 7
+    # no stacking: not recorded (the hash of runs from before frame_stack), 1 == absent
+    a = sb3.train("sac", "gust", 0, 10, tmp_path / "a", config=plain, **kw)
+    rec = json.loads((a / "run.json").read_text())
+    assert "frame_stack" not in rec["hyperparameters"]
+    sb3.train("sac", "gust", 0, 10, a, config=one, **kw)  # same settings: nothing to do
+    assert json.loads((a / "run.json").read_text())["settings_sha256"] == rec["settings_sha256"]
+    with pytest.raises(ConfigError, match="frame_stack 1 -> 2"):
+        sb3.train("sac", "gust", 0, 10, a, config=stacked, **kw)
