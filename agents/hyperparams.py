@@ -6,8 +6,13 @@ A file ``configs/agents/<algo>.yaml`` holds one block per env id; the block of
 by the algorithm's block class below: unknown keys are errors that list the allowed ones,
 numbers are strict (``true`` is not a count, ``"2.5"`` is not a number, ``.inf`` is rejected),
 counts are integers, and every value has a range. ``n_timesteps`` may be written as a float
-(rl-zoo3 writes ``!!float 3e5``) but must be a whole number. ``policy_kwargs`` is rl-zoo3's
-``"dict(...)"`` string, parsed without ``eval`` and validated the same way.
+(rl-zoo3 writes ``!!float 3e5``) but must be a whole number. ``frame_stack`` (rl-zoo3's key,
+1 to 16, default 1: none) stacks the last K observations as the policy's input
+(:func:`agents.sb3.train` wraps SB3's ``VecFrameStack`` around ``VecNormalize``); SAC and TD3
+take it only with ``normalize: false`` (their replay buffer stores VecNormalize's unnormalised
+single frame, stable-baselines3 issue #693).
+``policy_kwargs`` is rl-zoo3's ``"dict(...)"`` string, parsed without ``eval`` and validated
+the same way.
 
 Errors are :class:`wing_env.config.ConfigError` (a ``ValueError``): one line naming the file,
 the key, the value and the allowed range.
@@ -34,6 +39,7 @@ from wing_env.resources import config_file
 
 __all__ = [
     "ENV_ID",
+    "MAX_FRAME_STACK",
     "PPOHyperparameters",
     "PolicyKwargs",
     "SACHyperparameters",
@@ -42,6 +48,9 @@ __all__ = [
     "parse_policy_kwargs",
 ]
 
+
+#: Most observations ``frame_stack`` may stack [frames].
+MAX_FRAME_STACK = 16
 
 #: Largest ``policy_kwargs`` string parsed [characters].
 MAX_POLICY_KWARGS_LENGTH = 2000
@@ -86,6 +95,9 @@ class _Common(Block):
     use_sde: bool = Field(False, description="generalized state-dependent exploration")
     sde_sample_freq: int = Field(-1, ge=-1, le=1_000_000, description="gSDE resampling [steps]")
     stats_window_size: int = Field(100, ge=1, le=1_000_000, description="episodes in the log mean")
+    frame_stack: int = Field(
+        1, ge=1, le=MAX_FRAME_STACK, description="observations stacked (1: none) [frames]"
+    )
 
     @field_validator("n_timesteps")
     @classmethod
@@ -216,7 +228,8 @@ def load_hyperparameters(algo: str, path: str | Path | None = None) -> dict[str,
     ------
     ConfigError
         Unknown algorithm, unreadable file, bad YAML, a missing or non-mapping block, an unknown
-        key (the message lists the allowed ones) or a value of the wrong type or range.
+        key (the message lists the allowed ones) or a value of the wrong type or range;
+        ``frame_stack`` > 1 with ``normalize: true`` for SAC or TD3.
     """
     if algo not in _MODELS:
         raise ConfigError(f"algo = {short_repr(algo)}: allowed {', '.join(_MODELS)}")
@@ -231,6 +244,14 @@ def load_hyperparameters(algo: str, path: str | Path | None = None) -> dict[str,
             f"{where}: {ENV_ID} = {short_repr(block)}: expected a mapping of hyperparameters"
         )
     hp = validate_block(_MODELS[algo], block, what="agent config", source=str(path))
+    if algo != "ppo" and hp.frame_stack > 1 and hp.normalize:
+        # SB3's off-policy algorithms store VecNormalize.get_original_obs() (one frame) in the
+        # replay buffer, which holds stacked frames: stable-baselines3 issue #693
+        raise ConfigError(
+            f"{where}: frame_stack = {hp.frame_stack} with normalize = true: {algo} cannot "
+            "train on VecFrameStack(VecNormalize) (SB3 issue #693); allowed frame_stack 1, or "
+            "normalize: false"
+        )
     out = hp.model_dump(exclude_unset=True)
     out["n_envs"], out["n_timesteps"] = hp.n_envs, hp.n_timesteps
     if hp.policy_kwargs is not None:
