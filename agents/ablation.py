@@ -42,24 +42,28 @@ FIRST_TRIAL = 400
 _KEY = re.compile(r"^[a-z_][a-z0-9_]*$")
 
 
-def ablation_config(algo: str, key: str, value: Any) -> str:
+def ablation_config(algo: str, key: str, value: Any, base: dict[str, Any] | None = None) -> str:
     """The shipped config of ``algo`` with ``key`` set to ``value`` (YAML text).
 
-    The shipped block's line of ``key`` is replaced, or the line is added at the end of the
-    block. The result is validated when training reads it.
+    ``base`` (key -> value) is set first, for every value of the ablation (e.g.
+    ``normalize: false``, which SAC/TD3 need for ``frame_stack``). A key's line in the shipped
+    block is replaced, or the line is added at the end of the block. The result is validated
+    when training reads it.
     """
     if algo not in ALGOS:
         raise ConfigError(f"algo = {algo!r}: allowed {', '.join(ALGOS)}")
-    if not _KEY.match(key):
-        raise ConfigError(f"key = {key!r}: expected a hyperparameter name (lower case, _)")
-    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-        raise ConfigError(f"{key} = {value!r}: expected an int, a float or a string")
+    settings = {**(base or {}), key: value}
+    for k, v in settings.items():
+        if not _KEY.match(k):
+            raise ConfigError(f"key = {k!r}: expected a hyperparameter name (lower case, _)")
+        if not isinstance(v, (bool, int, float, str)):
+            raise ConfigError(f"{k} = {v!r}: expected a bool, an int, a float or a string")
     text = config_file("agents", algo).read_text(encoding="utf-8")
-    line = f"  {key}: {json.dumps(value)}"
-    lines = [ln for ln in text.splitlines() if not ln.startswith(f"  {key}:")]
+    lines = [ln for ln in text.splitlines() if not any(ln.startswith(f"  {k}:") for k in settings)]
     if not any(ln.startswith(f"{ENV_ID}:") for ln in lines):
         raise ConfigError(f"shipped {algo} config: no block for {ENV_ID}")
-    return "\n".join(lines + [line]) + "\n"
+    lines += [f"  {k}: {json.dumps(v)}" for k, v in settings.items()]
+    return "\n".join(lines) + "\n"
 
 
 @dataclass(frozen=True)
@@ -74,6 +78,7 @@ class AblationTask:
     timesteps: int | None
     episodes: int
     folder: str
+    base: tuple[tuple[str, Any], ...] = ()
 
 
 def run_ablation_task(task: AblationTask) -> dict[str, Any]:
@@ -88,7 +93,7 @@ def run_ablation_task(task: AblationTask) -> dict[str, Any]:
     folder = Path(task.folder)
     folder.mkdir(parents=True, exist_ok=True)
     config = folder / f"{task.algo}.yaml"
-    text = ablation_config(task.algo, task.key, task.value)
+    text = ablation_config(task.algo, task.key, task.value, dict(task.base))
     if not config.exists() or config.read_text(encoding="utf-8") != text:
         config.write_text(text, encoding="utf-8")
     run = train(
@@ -126,6 +131,7 @@ def run_ablation(
     episodes: int = 10,
     workdir: str | Path = "runs/ablation",
     workers: int | None = 1,
+    base: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Train every value of ``key`` from ``seeds`` training seeds; the JSON-able record.
 
@@ -147,6 +153,8 @@ def run_ablation(
         Where the runs go; a finished run there is reused (train() checks its settings).
     workers : int, optional
         Parallel runs (processes); None: one per core.
+    base : dict, optional
+        Keys set for every value (the variant the ablation starts from).
 
     Returns
     -------
@@ -162,6 +170,9 @@ def run_ablation(
     if seeds < 1 or episodes < 1:
         raise ConfigError(f"seeds = {seeds}, episodes = {episodes}: must be >= 1")
     root = Path(workdir)
+    base = dict(base or {})
+    ablation_config(algo, key, values[0], base)  # bad keys or values: an error before training
+    tag = "".join(f"-{k}-{v}" for k, v in sorted(base.items()))
     train_seeds = [trial_seed(FIRST_TRIAL + k) for k in range(seeds)]
     tasks = [
         AblationTask(
@@ -172,7 +183,8 @@ def run_ablation(
             s,
             timesteps,
             episodes,
-            str(root / f"{algo}-{scenario}-{key}-{v}" / f"seed{s}"),
+            str(root / f"{algo}-{scenario}{tag}-{key}-{v}" / f"seed{s}"),
+            tuple(sorted(base.items())),
         )
         for v in values
         for s in train_seeds
@@ -204,6 +216,7 @@ def run_ablation(
         "scenario": scenario,
         "key": key,
         "values": list(values),
+        "base": base,
         "train_seeds": train_seeds,
         "episode_seeds": objective_seeds(episodes),
         "timesteps": runs[0]["timesteps"],

@@ -22,7 +22,9 @@ from wing_env.report.io import atomic_write_text
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _value(text: str) -> int | float | str:
+def _value(text: str) -> bool | int | float | str:
+    if text in ("true", "false"):
+        return text == "true"
     for kind in (int, float):
         try:
             return kind(text)
@@ -38,6 +40,9 @@ def main() -> int:
     p.add_argument("--scenario", default="gust")
     p.add_argument("--key", required=True, help="hyperparameter of the agent config")
     p.add_argument("--values", nargs="+", required=True, help="the first is the reference")
+    p.add_argument(
+        "--set", nargs="*", default=[], metavar="KEY=VALUE", help="keys set for every value"
+    )
     p.add_argument("--seeds", type=int, default=3, help="training seeds per value")
     p.add_argument("--timesteps", type=int, help="budget of every run (default: the config's)")
     p.add_argument("--episodes", type=int, default=10, help="scoring episodes")
@@ -46,12 +51,19 @@ def main() -> int:
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "tuning")
     a = p.parse_args()
     values = [_value(v) for v in a.values]
+    base = {}
+    for item in a.set:
+        k, sep, v = item.partition("=")
+        if not sep:
+            p.error(f"--set {item!r}: expected KEY=VALUE")
+        base[k] = _value(v)
     rec = run_ablation(
         a.algo, a.scenario, a.key, values, seeds=a.seeds, timesteps=a.timesteps,
-        episodes=a.episodes, workdir=a.workdir, workers=a.workers,
+        episodes=a.episodes, workdir=a.workdir, workers=a.workers, base=base,
     )  # fmt: skip
     rec["command"] = "python scripts/ablate_agent.py " + " ".join(sys.argv[1:])
-    out = a.out / f"ablation-{a.algo}-{a.scenario}-{a.key}.json"
+    tag = "".join(f"-{k}-{v}" for k, v in sorted(base.items()))
+    out = a.out / f"ablation-{a.algo}-{a.scenario}{tag}-{a.key}.json"
     atomic_write_text(out, json.dumps(rec, indent=1) + "\n")
     for c in rec["comparisons"]:
         d = c["paired_difference"]

@@ -26,7 +26,7 @@ def test_config_replaces_or_adds_the_key():
         ("a2c", "gamma", 0.9, "algo"),
         ("ppo", "Bad Key", 1, "key"),
         ("ppo", "gamma", [0.9], "gamma"),
-        ("ppo", "gamma", True, "gamma"),
+        ("ppo", "gamma", None, "gamma"),
     ],
 )
 def test_config_refuses_bad_input(algo, key, value, match):
@@ -61,3 +61,10 @@ def test_ablation_is_paired_and_reuses_finished_runs(tmp_path):
 def test_ablation_needs_two_values(tmp_path):
     with pytest.raises(ConfigError, match="values"):
         run_ablation("ppo", "gust", "gamma", [0.9], workdir=tmp_path)
+
+
+def test_config_base_keys_apply_to_every_value():
+    text = ablation_config("sac", "frame_stack", 4, {"normalize": False})
+    block = yaml.safe_load(text)[ENV_ID]
+    assert block["frame_stack"] == 4 and block["normalize"] is False
+    assert text.count("normalize:") == 1
