@@ -32,7 +32,15 @@ from agents.tune import objective_seeds, trial_seed
 from wing_env.config_core import ConfigError
 from wing_env.resources import config_file
 
-__all__ = ["FIRST_TRIAL", "AblationTask", "ablation_config", "run_ablation", "run_ablation_task"]
+__all__ = [
+    "FIRST_TRIAL",
+    "AblationTask",
+    "ablation_config",
+    "ablation_table",
+    "read_ablation",
+    "run_ablation",
+    "run_ablation_task",
+]
 
 log = logging.getLogger(__name__)
 
@@ -223,3 +231,55 @@ def run_ablation(
         "runs": runs,
         "comparisons": comparisons,
     }
+
+
+def read_ablation(path: str | Path) -> dict[str, Any]:
+    """A record written by ``scripts/ablate_agent.py`` (checked: a one-line ValueError)."""
+    path = Path(path)
+    try:
+        rec = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"ablation record {path}: cannot read ({exc})") from None
+    need = {"algo", "scenario", "key", "values", "train_seeds", "episode_seeds", "comparisons"}
+    if not isinstance(rec, dict) or not need <= set(rec):
+        raise ValueError(f"ablation record {path}: expected the keys {', '.join(sorted(need))}")
+    return rec
+
+
+def ablation_table(records: Sequence[dict[str, Any]]) -> tuple[list[str], list[list[str]]]:
+    """Header and rows of a Markdown table of ablation records (one row per comparison)."""
+
+    def num(x: float) -> str:
+        return f"{x:.4g}"
+
+    head = [
+        "algo",
+        "scenario",
+        "set for all",
+        "change",
+        "training seeds x episodes",
+        "mean return (change)",
+        "mean return (reference)",
+        "paired difference [95 % CI]",
+        "verdict",
+    ]
+    rows = []
+    for rec in records:
+        base = ", ".join(f"`{k}: {json.dumps(v)}`" for k, v in rec.get("base", {}).items())
+        for c in rec["comparisons"]:
+            d = c["paired_difference"]
+            verdict = "helps" if c["helps"] else "hurts" if c["hurts"] else "no clear effect"
+            rows.append(
+                [
+                    f"`{rec['algo']}`",
+                    f"`{rec['scenario']}`",
+                    base or "–",
+                    f"`{rec['key']}` {json.dumps(c['against'])} -> {json.dumps(c['value'])}",
+                    f"{len(rec['train_seeds'])} x {len(rec['episode_seeds'])}",
+                    num(c["mean_return"]),
+                    num(c["reference_mean_return"]),
+                    f"{num(d['estimate'])} [{num(d['ci_low'])}, {num(d['ci_high'])}]",
+                    verdict,
+                ]
+            )
+    return head, rows

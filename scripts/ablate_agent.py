@@ -33,6 +33,19 @@ def _value(text: str) -> bool | int | float | str:
     return text
 
 
+def command_line(argv: list[str]) -> str:
+    """The command that reproduces a record (without --workdir/--out: they do not change it)."""
+    out, skip = [], False
+    for arg in argv:
+        if skip:
+            skip = False
+        elif arg in ("--workdir", "--out"):
+            skip = True
+        elif not arg.startswith(("--workdir=", "--out=")):
+            out.append(arg)
+    return " ".join(["python scripts/ablate_agent.py", *out])
+
+
 def main() -> int:
     """Run one ablation from the command line."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -61,7 +74,7 @@ def main() -> int:
         a.algo, a.scenario, a.key, values, seeds=a.seeds, timesteps=a.timesteps,
         episodes=a.episodes, workdir=a.workdir, workers=a.workers, base=base,
     )  # fmt: skip
-    rec["command"] = "python scripts/ablate_agent.py " + " ".join(sys.argv[1:])
+    rec["command"] = command_line(sys.argv[1:])
     tag = "".join(f"-{k}-{v}" for k, v in sorted(base.items()))
     out = a.out / f"ablation-{a.algo}-{a.scenario}{tag}-{a.key}.json"
     atomic_write_text(out, json.dumps(rec, indent=1) + "\n")

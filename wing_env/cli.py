@@ -607,7 +607,10 @@ def cmd_report_docs(args: argparse.Namespace) -> int:
     """Regenerate the results section of docs/benchmark.md from a results.json."""
     from agents.benchmark import write_docs_results
 
-    path = write_docs_results(args.results, args.doc)
+    try:
+        path = write_docs_results(args.results, args.doc, ablations=args.ablations)
+    except ValueError as exc:  # an unreadable results file or ablation record: one line
+        raise UserError(str(exc)) from None
     print(f"results section written to {path}")
     return 0
 
@@ -912,6 +915,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("results", help="a benchmark's results.json")
     p.add_argument("--doc", default="docs/benchmark.md", help="Markdown file to update")
+    p.add_argument(
+        "--ablations",
+        nargs="*",
+        default=[],
+        metavar="JSON",
+        help="ablation records (scripts/ablate_agent.py) rendered after the results",
+    )
     p.set_defaults(func=cmd_report_docs)
     return parser
 

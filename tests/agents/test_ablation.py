@@ -68,3 +68,38 @@ def test_config_base_keys_apply_to_every_value():
     block = yaml.safe_load(text)[ENV_ID]
     assert block["frame_stack"] == 4 and block["normalize"] is False
     assert text.count("normalize:") == 1
+
+
+def test_table_rows_and_bad_records(tmp_path):
+    from agents.ablation import ablation_table, read_ablation
+
+    rec = {
+        "algo": "sac",
+        "scenario": "gust",
+        "key": "frame_stack",
+        "values": [1, 4],
+        "base": {"normalize": False},
+        "train_seeds": [1, 2, 3],
+        "episode_seeds": list(range(10)),
+        "comparisons": [
+            {
+                "value": 4,
+                "against": 1,
+                "mean_return": -440.0,
+                "reference_mean_return": -240.0,
+                "paired_difference": {"estimate": -200.0, "ci_low": -300.0, "ci_high": -110.0},
+                "helps": False,
+                "hurts": True,
+            }
+        ],
+    }
+    head, rows = ablation_table([rec])
+    assert len(head) == len(rows[0])
+    assert rows[0][2] == "`normalize: false`" and rows[0][4] == "3 x 10"
+    assert rows[0][3] == "`frame_stack` 1 -> 4" and rows[0][-1] == "hurts"
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    with pytest.raises(ValueError, match="expected the keys"):
+        read_ablation(bad)
+    with pytest.raises(ValueError, match="cannot read"):
+        read_ablation(tmp_path / "missing.json")

@@ -1,5 +1,6 @@
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,6 +9,8 @@ from agents import registry
 from agents.benchmark import claims, run_benchmark, write_docs_results
 from agents.evaluate import RECORD_KEYS, aggregate, bootstrap_ci, evaluate
 from agents.executor import LocalExecutor
+
+ROOT = Path(__file__).resolve().parents[2]
 
 METRICS = {
     "return",
@@ -155,6 +158,18 @@ def test_report_docs_regenerates_the_section(bench, tmp_path):
     assert doc.read_text() == first
     with pytest.raises(ValueError, match="results file"):
         write_docs_results(tmp_path / "missing.json", doc)
+    # with the committed ablation records: their table, and the command that regenerates it
+    records = sorted((ROOT / "docs" / "tuning").glob("ablation-*.json"))
+    assert records
+    write_docs_results(folder / "results.json", doc, ablations=records)
+    text = doc.read_text()
+    assert "### Ablations" in text and "--ablations" in text
+    assert text.count("`frame_stack` 1 -> 4") == len(records)
+    bad = tmp_path / "bad.json"
+    bad.write_text("[]")
+    with pytest.raises(ValueError, match="ablation record"):
+        write_docs_results(folder / "results.json", doc, ablations=[bad])
+    assert doc.read_text() == text  # nothing half-written
 
 
 def _summary(p_low, p_high, n=20, c="ppo"):

@@ -451,6 +451,17 @@ def test_blas_threads_are_set_for_the_step_and_restored():
 # --- benchmark --------------------------------------------------------------------------------
 
 
+def test_paired_ratio_cancels_a_speed_change_between_rounds():
+    from wing_env.envs.bench import paired_ratio
+
+    # the machine halves its speed after two rounds: the paired ratio stays 0.5
+    raw, env = [1.0, 1.0, 2.0, 2.0, 2.0], [2.0, 2.0, 4.0, 4.0, 4.0]
+    assert paired_ratio(raw, env) == 0.5
+    assert paired_ratio([1.0, 3.0], [2.0, 2.0]) == 1.0  # median of 0.5 and 1.5
+    with pytest.raises(ValueError):
+        paired_ratio([1.0], [1.0, 2.0])
+
+
 def test_bench_speed_library_function_quick():
     from wing_env.envs.bench import format_speed_report, run_speed_benchmark
 
@@ -459,9 +470,8 @@ def test_bench_speed_library_function_quick():
         assert set(res["vector"][dt]) == {"default", "lean", "no-failure"}
         for row in res["vector"][dt].values():
             assert row["env_steps_per_s"] > 0 and row["raw_env_steps_per_s"] > 0
-            assert row["ratio_to_raw"] == pytest.approx(
-                row["env_steps_per_s"] / row["raw_env_steps_per_s"]
-            )
+            lo, hi = row["ratio_to_raw_range"]
+            assert 0 < lo <= row["ratio_to_raw"] <= hi
     assert res["single"]["ratio_to_cartpole"] > 0 and res["sync"]["env_steps_per_s"] > 0
     assert res["machine"]["blas_threads"] == 1 and res["num_envs"] == 64
     assert "float32_accuracy" in res and res["float32_accuracy"]["tip_deflection_rel"] < 1e-3

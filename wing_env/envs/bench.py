@@ -17,8 +17,10 @@ BLAS thread count throughout:
     (``divergence_table(WingConfig(), [45, 75], [5, 6, 7], ["WR+TS", "WR+NTS", "FW+TS"])``);
 (f) the float32 accuracy: float32 vs float64 vector env over one episode, same seeds/actions.
 
-Timings are medians of repeats, the competing measurements interleaved repeat by repeat so
-that a machine-load change affects both sides of a ratio. :func:`format_speed_report` renders
+Timings are medians of repeats, the competing measurements interleaved repeat by repeat; a
+ratio is the median over repeats of the ratio of the two times measured side by side in that
+repeat (:func:`paired_ratio`), so that a machine-speed change between repeats cancels (the
+vector rows also give the range of the per-repeat ratios). :func:`format_speed_report` renders
 the result as text (the CLI ``wing-env bench-speed`` prints it, or the dict as JSON).
 """
 
@@ -40,7 +42,7 @@ from wing_env import ENV_ID
 from wing_env.config import ConfigError, WingConfig
 from wing_env.envs.vector import GustAlleviationVectorEnv
 
-__all__ = ["env_timer", "format_speed_report", "run_speed_benchmark"]
+__all__ = ["env_timer", "format_speed_report", "paired_ratio", "run_speed_benchmark"]
 
 log = logging.getLogger(__name__)
 
@@ -55,13 +57,26 @@ WORKLOADS = (
 )
 
 
-def _median_interleaved(fns: dict[str, Callable[[], float]], repeats: int) -> dict[str, float]:
-    """Median over ``repeats`` rounds of each timing function, called in turn each round."""
+def _interleaved(fns: dict[str, Callable[[], float]], repeats: int) -> dict[str, list[float]]:
+    """Times of ``repeats`` rounds of each timing function, called in turn each round."""
     times: dict[str, list[float]] = {key: [] for key in fns}
     for _ in range(repeats):
         for key, fn in fns.items():
             times[key].append(fn())
+    return times
+
+
+def _medians(times: dict[str, list[float]]) -> dict[str, float]:
     return {key: statistics.median(v) for key, v in times.items()}
+
+
+def paired_ratio(fast: list[float], slow: list[float]) -> float:
+    """Median over rounds of ``fast[i] / slow[i]`` (times measured side by side in round i).
+
+    A ratio of two times taken in the same round cancels a machine-speed change between
+    rounds, which a ratio of the two medians does not.
+    """
+    return statistics.median(f / s for f, s in zip(fast, slow, strict=True))
 
 
 def _raw_product(num_envs: int, phi: np.ndarray, dtype: np.dtype, steps: int):
@@ -298,11 +313,12 @@ def run_speed_benchmark(
         }
         for fn in timers.values():
             fn()  # warm up
-        t = _median_interleaved(timers, repeats)
+        times = _interleaved(timers, repeats)
+        t = _medians(times)
         res["single"] = {
             "cartpole_step_s": t["cartpole"],
             "wing_step_s": t["wing"],
-            "ratio_to_cartpole": t["wing"] / t["cartpole"],
+            "ratio_to_cartpole": paired_ratio(times["wing"], times["cartpole"]),
         }
         res["sync"] = {
             "copies": SYNC_COPIES,
@@ -331,7 +347,8 @@ def run_speed_benchmark(
                 timers = {"raw": row, "raw_col": col, "env": _vector_timer(env, steps, ends)}
                 for fn in (row, col):
                     fn()
-                t = _median_interleaved(timers, repeats)
+                times = _interleaved(timers, repeats)
+                t = _medians(times)
                 speed = num_envs / t["env"]
                 raw = num_envs / t["raw"]
                 out[name] = {
@@ -343,8 +360,12 @@ def run_speed_benchmark(
                     "raw_col_env_steps_per_s": num_envs / t["raw_col"],
                     "step_s": t["env"],
                     "env_steps_per_s": speed,
-                    "ratio_to_raw": speed / raw,
-                    "ratio_to_raw_col": speed * t["raw_col"] / num_envs,
+                    "ratio_to_raw": paired_ratio(times["raw"], times["env"]),
+                    "ratio_to_raw_range": [
+                        min(a / b for a, b in zip(times["raw"], times["env"])),
+                        max(a / b for a, b in zip(times["raw"], times["env"])),
+                    ],
+                    "ratio_to_raw_col": paired_ratio(times["raw_col"], times["env"]),
                     "ratio_to_sync": speed / res["sync"]["env_steps_per_s"],
                     "episode_ends_per_step": ends[0] / (steps * repeats),
                 }
@@ -380,7 +401,14 @@ def format_speed_report(res: dict[str, Any]) -> str:
     row("    column form X <- Phi X [env-steps/s]", first, "raw_col_env_steps_per_s", ",.0f")
     for workload in v["float64"]:
         row(f"(b) vector env, {workload} [env-steps/s]", workload, "env_steps_per_s", ",.0f")
-        row("    ratio to (a), same run", workload, "ratio_to_raw", ".2f")
+        row("    ratio to (a), same run (paired median)", workload, "ratio_to_raw", ".2f")
+        lines.append(
+            f"{'      per-repeat range':44s} "
+            + " ".join(
+                f"{'{:.2f}-{:.2f}'.format(*v[d][workload]['ratio_to_raw_range']):>12s}"
+                for d in ("float64", "float32")
+            )
+        )
         row("    ratio to the column form", workload, "ratio_to_raw_col", ".2f")
         row("    ratio to (d) SyncVectorEnv", workload, "ratio_to_sync", ".1f")
         row("    episode ends per step", workload, "episode_ends_per_step", ".2f")
