@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wing_env.envs.vector_kernels import clip_actions, ended_ids, outputs
+from wing_env.envs.vector_kernels import clip_actions, ended_ids, outputs, sparse_rows
 from wing_env.envs.vector_plan import padded_width as _padded_width
 
 
@@ -101,3 +101,41 @@ def test_padded_width_avoids_4k_strides():
             assert width >= N
             assert (width * np.dtype(dtype).itemsize) % 4096 != 0
             assert (width * np.dtype(dtype).itemsize) % 64 == 0
+
+
+@pytest.mark.parametrize("scenario", ["gust", "mach-random", "servo"])
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_dense_product_plus_sparse_rows_equal_the_whole_product(scenario, dtype):
+    from wing_env.envs.vector import GustAlleviationVectorEnv
+
+    env = GustAlleviationVectorEnv(5, scenario, dtype=dtype)
+    plan = env._plan
+    r, n = plan.r, plan.n
+    assert plan.sparse_rows.size >= 4  # the gust lags and the observed action
+    assert plan.G_dense[0].shape[0] == plan.dense.stop - plan.dense.start
+    rng = np.random.default_rng(0)
+    Zc = rng.standard_normal((r + plan.rows, 8)).astype(dtype)
+    whole = plan.G[0] @ Zc[: r + n]
+    Zn = np.full_like(Zc, np.nan)
+    np.matmul(plan.G_dense[0], Zc[: r + n], out=Zn[r + plan.dense.start : r + plan.dense.stop])
+    sparse_rows(Zn, Zc, r, plan.sparse_rows, plan.sparse_cols, plan.sparse_vals[0], 8)
+    rows = np.r_[plan.sparse_rows, np.arange(plan.dense.start, plan.dense.stop)]
+    tol = 1e-12 if dtype == "float64" else 1e-5
+    np.testing.assert_allclose(Zn[r + rows], whole[rows], rtol=tol, atol=tol)
+    # the sparse rows are G's rows with at most two entries, at the edges of the product
+    assert all(np.count_nonzero(plan.G[0][s]) <= 2 for s in plan.sparse_rows)
+
+
+def test_states_come_back_in_the_plants_order():
+    from wing_env.envs.vector import GustAlleviationVectorEnv
+
+    env = GustAlleviationVectorEnv(3, "gust", overrides=["events.gust.velocity=[30.0, 30.0]"])
+    env.reset(seed=1)
+    for _ in range(5):
+        env.step(np.full((3, 1), 0.3, np.float32))
+    x = env.states
+    plan = env._plan
+    assert not np.array_equal(plan.x_order, np.arange(plan.n))  # the buffer is reordered
+    Z = env._Z[env._p]
+    for q, state in enumerate(plan.x_order):
+        np.testing.assert_array_equal(x[:, state], Z[plan.r + q, :3])

@@ -27,7 +27,14 @@ from wing_env.envs.gust_alleviation import GustAlleviationEnv
 from wing_env.envs.scenario import ScenarioConfig
 from wing_env.envs.tables import INFO_NAMES, StepTable, grid_indices
 from wing_env.envs.vector_banks import EpisodeBanks, seed_list
-from wing_env.envs.vector_kernels import activate, advance, clip_actions, ended_ids, outputs
+from wing_env.envs.vector_kernels import (
+    activate,
+    advance,
+    clip_actions,
+    ended_ids,
+    outputs,
+    sparse_rows,
+)
 from wing_env.envs.vector_plan import BatchPlan, BlasThreads, padded_width
 
 __all__ = [
@@ -379,7 +386,9 @@ class GustAlleviationVectorEnv(VectorEnv):
     def states(self) -> np.ndarray:
         """Current states x_k (N, n), zero-padded to the largest plant of the Mach grid."""
         p = self._plan
-        return self._Z[self._p][p.r : p.r + p.n, : self.num_envs].T.copy()
+        x = np.empty((self.num_envs, p.n), self.dtype)
+        x[:, p.x_order] = self._Z[self._p][p.r : p.r + p.n, : self.num_envs].T
+        return x
 
     def schedule(self, index: int) -> tuple[Any, ...]:
         """The events of env ``index``'s episode (the single env's ``schedule``)."""
@@ -557,7 +566,13 @@ class GustAlleviationVectorEnv(VectorEnv):
             for g, idx in self._members:
                 Zn[r:, idx] = plan.G[g] @ Zc[: r + n, idx]
         else:
-            np.matmul(plan.G[0], Zc[: r + n], out=Zn[r:])
+            d = plan.dense
+            np.matmul(plan.G_dense[0], Zc[: r + n], out=Zn[r + d.start : r + d.stop])
+            if plan.sparse_rows.size:
+                sparse_rows(
+                    Zn, Zc, r, plan.sparse_rows, plan.sparse_cols, plan.sparse_vals[0],
+                    self.num_envs,
+                )  # fmt: skip
         self._clock += 1
         if self._clock % self.FLUSH_EVERY == 0:
             self._flush(Zn[r : r + n])

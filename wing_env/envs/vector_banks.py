@@ -320,7 +320,7 @@ class EpisodeBanks:
                 turb = tab.plant.blocks["turbulence"]
                 x0[:, turb] = ((tab.chol @ F[sel].T) * dist.sigma[sel]).T
                 y += x0.astype(self.dtype) @ Yu[: tab.n]
-                xy[sel, : tab.n] = x0
+                xy[sel, : tab.n] = x0[:, plan.x_order[: tab.n]]  # (the buffer's state order)
             y0[sel] = y
         put(self.bank_in, col_in)
         put(self.bank_alt, col_alt)

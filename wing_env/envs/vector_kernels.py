@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["activate", "advance", "clip_actions", "ended_ids", "outputs"]
+__all__ = ["activate", "advance", "clip_actions", "ended_ids", "outputs", "sparse_rows"]
 
 
 @njit(cache=True, nogil=True)
@@ -62,6 +62,27 @@ def clip_actions(actions, a, u, max_change, rate_limited, row0):  # pragma: no c
     for i in range(N):
         row0[i] = a[i]
     return True
+
+
+@njit(cache=True, nogil=True)
+def sparse_rows(Zn, Zc, r, rows, cols, vals, N):  # pragma: no cover - compiled
+    """The product rows the BLAS product leaves out: ``Zn[r + rows[s]] = vals[s] @ Zc[cols[s]]``.
+
+    Row s of G has its entries ``vals[s, k]`` at the input rows ``cols[s, k]`` (padded with
+    zero values); the sum runs over k in order, for envs 0..N-1.
+    """
+    for s in range(rows.shape[0]):
+        out = Zn[r + rows[s]]
+        src = Zc[cols[s, 0]]
+        v = vals[s, 0]
+        for i in range(N):
+            out[i] = v * src[i]
+        for k in range(1, cols.shape[1]):
+            src = Zc[cols[s, k]]
+            v = vals[s, k]
+            if v != 0.0:
+                for i in range(N):
+                    out[i] += v * src[i]
 
 
 @njit(cache=True, nogil=True)

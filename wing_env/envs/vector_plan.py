@@ -33,6 +33,10 @@ __all__ = [
 
 #: Output kinds of the plan (how one column of the single env's Y is produced in the batch).
 ROW, ALIAS, XSEL, REST, CONST, ZERO = range(6)
+#: A row of G with at most this many entries is formed outside the BLAS product ...
+SPARSE_MAX = 2
+#: ... when there are at least this many such rows (else one product forms all).
+SPARSE_MIN_ROWS = 4
 
 
 class BatchPlan:
@@ -151,6 +155,62 @@ class BatchPlan:
             self.rows += -self.rows % 8
         self.G = tuple(self._fused(t, dtype) for t in tables)
         self.Yu = tuple(np.ascontiguousarray(t.Y[:, list(unique)], dtype=dtype) for t in tables)
+        # rows of G with at most SPARSE_MAX entries (the gust lags, an observed action) are
+        # moved to the edges of the product and formed by a compiled loop instead of BLAS
+        self.x_order = np.arange(n_max)  # state buffer row r + q holds plant state x_order[q]
+        self.dense = slice(0, self.rows)  # the rows of G that the BLAS product forms
+        self.G_dense = self.G
+        self.sparse_rows = np.zeros(0, np.int64)  # the others: rows of G ...
+        self.sparse_cols = np.zeros((0, 1), np.int64)  # ... their entries' input rows ...
+        self.sparse_vals = tuple(np.zeros((0, 1), dtype) for _ in tables)  # ... and values
+        if len({t.n for t in tables}) == 1:
+            self._split_sparse(dtype)
+
+    def _split_sparse(self, dtype: np.dtype) -> None:
+        """Reorder x (sparse rows first) and y (sparse rows last); G then has a dense middle.
+
+        A state whose row of every G has at most :data:`SPARSE_MAX` entries (a gust lag:
+        itself and the gust) and an output row as sparse (the applied action) cost a full row
+        of the BLAS product each but two multiplications per env in a loop. With the sparse
+        x rows first and the sparse y rows last, the other rows (``dense``) are one block of
+        G, and :func:`vector_kernels.sparse_rows` forms the rest. Nothing changes when fewer
+        than :data:`SPARSE_MIN_ROWS` rows are sparse.
+        """
+        n, nu, r = self.n, self.n_u, self.r
+        nz = np.zeros(self.G[0].shape, bool)
+        for G in self.G:
+            nz |= G != 0
+        sparse = np.count_nonzero(nz, axis=1) <= SPARSE_MAX
+        xs = np.flatnonzero(sparse[:n])
+        ys = np.flatnonzero(sparse[n : n + nu])
+        if len(xs) + len(ys) < SPARSE_MIN_ROWS:
+            return
+        x_perm = np.concatenate([xs, np.flatnonzero(~sparse[:n])])
+        y_perm = np.concatenate([np.flatnonzero(~sparse[n : n + nu]), ys])
+        rows = np.concatenate([x_perm, n + y_perm, np.arange(n + nu, self.rows)])
+        cols = np.concatenate([np.arange(r), r + x_perm])
+        self.G = tuple(np.ascontiguousarray(G[rows][:, cols]) for G in self.G)
+        self.Yu = tuple(np.ascontiguousarray(Y[:, y_perm]) for Y in self.Yu)
+        inv_y = np.argsort(y_perm)
+        self.unique = tuple(self.unique[q] for q in y_perm)
+        self.index = tuple(
+            int(inv_y[i]) if kind in (ROW, ALIAS) else i for kind, i in zip(self.kinds, self.index)
+        )
+        self.x_order = x_perm
+        lo, hi = len(xs), n + nu - len(ys)
+        self.dense = slice(lo, hi)
+        self.G_dense = tuple(np.ascontiguousarray(G[lo:hi]) for G in self.G)
+        self.sparse_rows = np.concatenate([np.arange(lo), np.arange(hi, n + nu)])
+        nz = nz[rows][:, cols][self.sparse_rows]
+        width = max(1, int(np.count_nonzero(nz, axis=1).max()))
+        self.sparse_cols = np.zeros((len(self.sparse_rows), width), np.int64)
+        vals = [np.zeros((len(self.sparse_rows), width), dtype) for _ in self.G]
+        for s, (row, mask) in enumerate(zip(self.sparse_rows, nz)):
+            c = np.flatnonzero(mask)
+            self.sparse_cols[s, : len(c)] = c
+            for v, G in zip(vals, self.G):
+                v[s, : len(c)] = G[row, c]
+        self.sparse_vals = tuple(vals)
 
     def recipes(self) -> tuple[np.ndarray, np.ndarray]:
         """How each output column of Y is formed, for :func:`vector_kernels.outputs`.
@@ -170,7 +230,7 @@ class BatchPlan:
             if kind in (ROW, ALIAS):
                 row[j] = r + n + idx
             elif kind == XSEL:
-                row[j] = r + idx
+                row[j] = r + int(np.flatnonzero(self.x_order == idx)[0])
             elif kind == REST:
                 code[j], row[j] = 1, idx
             else:
