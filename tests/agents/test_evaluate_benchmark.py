@@ -246,13 +246,9 @@ def test_benchmark_results_are_byte_identical_for_the_same_seeds(bench, tmp_path
 
 
 def _results_without_resume_flags(path):
-    data = json.loads(path.read_text())
-    meta = data["metadata"]
-    for t in meta["training_runs"]:
-        for k in ("reused", "retrained_after_interruption", "resumed"):
-            t.pop(k)
-    meta.pop("any_training_resumed")
-    return data
+    from agents.reproduce import read_results, without_resume_flags
+
+    return without_resume_flags(read_results(path))
 
 
 def test_published_policy_reproduces_its_records_with_evaluate(bench):
