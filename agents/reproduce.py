@@ -11,11 +11,20 @@ giving "identical final results". :func:`differences` lists where two files diff
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
-__all__ = ["RESUME_FIELDS", "differences", "read_results", "without_resume_flags"]
+__all__ = [
+    "RESUME_FIELDS",
+    "bookkeeping",
+    "canonical_sha256",
+    "differences",
+    "read_results",
+    "without_resume_flags",
+]
 
 #: Per-training-run fields that say how a run was obtained, not what it gave.
 RESUME_FIELDS = ("reused", "retrained_after_interruption", "resumed")
@@ -71,3 +80,19 @@ def differences(a: Any, b: Any, limit: int = 20, where: str = "") -> list[str]:
 
     walk(a, b, where)
     return out[:limit]
+
+
+def canonical_sha256(data: dict[str, Any]) -> str:
+    """sha256 of a results dict without its resume bookkeeping (sorted keys, NaN as NaN)."""
+    text = json.dumps(without_resume_flags(data), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def bookkeeping(data: dict[str, Any]) -> dict[str, Any]:
+    """How a run's training runs were obtained: counts of each (reused, retrained, resumed)."""
+    meta = data["metadata"]
+    counts = Counter(
+        ", ".join(f"{k}={bool(t.get(k))}".lower() for k in RESUME_FIELDS)
+        for t in meta.get("training_runs", [])
+    )
+    return {"any_training_resumed": meta.get("any_training_resumed"), "training_runs": counts}

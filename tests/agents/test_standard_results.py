@@ -29,6 +29,22 @@ def _runs():
     return list(first.values())
 
 
+def test_a_killed_and_resumed_repeat_gave_the_committed_results():
+    """results/standard/resume-check.json: a repeat of the standard run, killed and resumed."""
+    from agents.reproduce import canonical_sha256
+
+    check = json.loads((ROOT / "resume-check.json").read_text())
+    committed, repeat = check["files"]
+    assert check["identical"] and not check["differences"]
+    assert repeat["any_training_resumed"] is True
+    kinds = repeat["training_runs"]
+    assert any(k.startswith("reused=false, retrained_after_interruption=true") for k in kinds)
+    assert any(k.startswith("reused=true") for k in kinds)
+    # the committed file is the one the record compared
+    digest = canonical_sha256(json.loads(RESULTS.read_text()))
+    assert digest == committed["sha256_without_bookkeeping"] == repeat["sha256_without_bookkeeping"]
+
+
 def test_the_standard_run_meets_its_own_contract():
     data = json.loads(RESULTS.read_text())
     meta = data["metadata"]
