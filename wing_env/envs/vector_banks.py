@@ -33,7 +33,7 @@ from wing_env.envs.scenario import ScenarioConfig
 from wing_env.envs.tables import StepTable
 from wing_env.envs.vector_plan import BatchPlan, padded_width
 
-__all__ = ["EpisodeBanks", "seed_list", "uniforms"]
+__all__ = ["EpisodeBanks", "seed_list"]
 
 
 def seed_list(seed: Any, N: int) -> list[int | None] | None:
@@ -63,27 +63,6 @@ def seed_list(seed: Any, N: int) -> list[int | None] | None:
         if s is not None and (isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0):
             raise ValueError(f"seed: expected ints >= 0 or None, got {s!r}")
     return [None if s is None else int(s) for s in seeds]
-
-
-#: 2^-53: a 53-bit integer times this is a double in [0, 1).
-_TWO_M53 = 1.0 / 9007199254740992.0
-
-
-def uniforms(rngs: Sequence[np.random.Generator], ids: list[int], out: np.ndarray) -> None:
-    """Row j of ``out`` <- ``rngs[ids[j]].random(out.shape[1])``, bit for bit, faster.
-
-    For a PCG64 generator ``Generator.random`` is ``(next_uint64 >> 11) * 2^-53``; drawing the
-    raw 64-bit words of all envs first and converting them in one pass gives the same numbers
-    and leaves each generator in the same state at ~half the per-env cost (one call per env
-    instead of a call with an ``out`` view). Other bit generators use ``random`` itself.
-    """
-    m = out.shape[1]
-    if all(type(rngs[i].bit_generator) is np.random.PCG64 for i in ids):
-        raw = np.array([rngs[i].bit_generator.random_raw(m) for i in ids], np.uint64)
-        np.multiply(raw.reshape(out.shape) >> np.uint64(11), _TWO_M53, out=out)
-        return
-    for j, i in enumerate(ids):
-        rngs[i].random(out=out[j])
 
 
 class EpisodeBanks:
@@ -240,7 +219,8 @@ class EpisodeBanks:
                     rngs[i] = seeding.np_random()[0]
             self._all_seeded = all(rng is not None for rng in rngs)
         if not (pick or snap is not None or p_turb > 0 or S is not None):
-            uniforms(rngs, idl, U)  # only the uniform block
+            for j, i in enumerate(idl):  # only the uniform block
+                rngs[i].random(out=U[j])
             idl = []
         for j, i in enumerate(idl):
             rng = rngs[i]
