@@ -246,7 +246,7 @@ def test_benchmark_results_are_byte_identical_for_the_same_seeds(bench, tmp_path
 
 
 def _results_without_resume_flags(path):
-    from agents.reproduce import read_results, without_resume_flags
+    from agents.results_diff import read_results, without_resume_flags
 
     return without_resume_flags(read_results(path))
 

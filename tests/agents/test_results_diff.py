@@ -1,4 +1,4 @@
-"""Tests of agents/reproduce.py: results files compared apart from resume bookkeeping."""
+"""Tests of agents/results_diff.py: results files compared apart from resume bookkeeping."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from agents.reproduce import differences, read_results, without_resume_flags
+from agents.results_diff import differences, read_results, without_resume_flags
 
 
 def _results(resumed: bool, value: float = 1.5) -> dict:
