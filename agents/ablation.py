@@ -247,7 +247,12 @@ def read_ablation(path: str | Path) -> dict[str, Any]:
 
 
 def ablation_table(records: Sequence[dict[str, Any]]) -> tuple[list[str], list[list[str]]]:
-    """Header and rows of a Markdown table of ablation records (one row per comparison)."""
+    """Header and rows of a Markdown table of ablation records (one row per comparison).
+
+    Besides the paired difference over training seeds x episodes (whose CI treats every pair
+    as independent), each row lists the difference of each training seed's mean return, so
+    the seed-to-seed spread is in view.
+    """
 
     def num(x: float) -> str:
         return f"{x:.4g}"
@@ -261,13 +266,24 @@ def ablation_table(records: Sequence[dict[str, Any]]) -> tuple[list[str], list[l
         "mean return (change)",
         "mean return (reference)",
         "paired difference [95 % CI]",
+        "per training seed",
         "verdict",
     ]
     rows = []
     for rec in records:
         base = ", ".join(f"`{k}: {json.dumps(v)}`" for k, v in rec.get("base", {}).items())
+        ref = {
+            r["train_seed"]: r["mean_return"]
+            for r in rec.get("runs", [])
+            if r["value"] == rec["values"][0]
+        }
         for c in rec["comparisons"]:
             d = c["paired_difference"]
+            seeds = [
+                num(r["mean_return"] - ref[r["train_seed"]])
+                for r in rec.get("runs", [])
+                if r["value"] == c["value"] and r["train_seed"] in ref
+            ]
             verdict = "helps" if c["helps"] else "hurts" if c["hurts"] else "no clear effect"
             rows.append(
                 [
@@ -279,6 +295,7 @@ def ablation_table(records: Sequence[dict[str, Any]]) -> tuple[list[str], list[l
                     num(c["mean_return"]),
                     num(c["reference_mean_return"]),
                     f"{num(d['estimate'])} [{num(d['ci_low'])}, {num(d['ci_high'])}]",
+                    ", ".join(seeds) or "–",
                     verdict,
                 ]
             )

@@ -765,8 +765,10 @@ def write_docs_results(
             "One key of a shipped agent config changed, every value trained from the same "
             "training seeds and scored on the same episodes (both from the tuning range): the "
             "paired difference of mean return against the reference, with its 95 % bootstrap "
-            "CI over training seeds x episodes. A change helps (or hurts) only where the CI "
-            "excludes 0. Records: "
+            "CI over training seeds x episodes, and the difference of each training seed's "
+            "mean. A change helps (or hurts) only where the CI excludes 0; with a few seeds, "
+            "a verdict that some seed contradicts is weak (the CI treats the pairs as "
+            "independent). Records: "
             + ", ".join(f"`{Path(p).name}`" for p in ablations)
             + " (`scripts/ablate_agent.py`)."
         )

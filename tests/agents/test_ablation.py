@@ -80,6 +80,11 @@ def test_table_rows_and_bad_records(tmp_path):
         "values": [1, 4],
         "base": {"normalize": False},
         "train_seeds": [1, 2, 3],
+        "runs": [
+            {"value": v, "train_seed": k, "mean_return": -240.0 - (200.0 + k) * (v == 4)}
+            for v in (1, 4)
+            for k in (1, 2, 3)
+        ],
         "episode_seeds": list(range(10)),
         "comparisons": [
             {
@@ -97,6 +102,7 @@ def test_table_rows_and_bad_records(tmp_path):
     assert len(head) == len(rows[0])
     assert rows[0][2] == "`normalize: false`" and rows[0][4] == "3 x 10"
     assert rows[0][3] == "`frame_stack` 1 -> 4" and rows[0][-1] == "hurts"
+    assert rows[0][-2] == "-201, -202, -203"  # each training seed's difference
     bad = tmp_path / "bad.json"
     bad.write_text("{}")
     with pytest.raises(ValueError, match="expected the keys"):
