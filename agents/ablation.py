@@ -96,6 +96,7 @@ def run_ablation_task(task: AblationTask) -> dict[str, Any]:
     from agents.envs import make_env
     from agents.evaluate import run_episode
     from agents.sb3 import SB3Policy, train
+    from agents.sb3_artefacts import read_run_settings
 
     torch.set_num_threads(1)
     folder = Path(task.folder)
@@ -118,7 +119,7 @@ def run_ablation_task(task: AblationTask) -> dict[str, Any]:
     env = make_env(task.scenario)
     policy = SB3Policy(run, task.algo, env=env)
     returns = [float(run_episode(env, policy, s)["return"]) for s in objective_seeds(task.episodes)]
-    settings = json.loads((run / "run.json").read_text(encoding="utf-8"))
+    settings = read_run_settings(run) or {}
     return {
         "value": task.value,
         "train_seed": task.seed,

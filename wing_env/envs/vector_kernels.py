@@ -207,7 +207,7 @@ def outputs(
     Returns (number failed, number ended).
     """
     N, n_obs = obs.shape
-    flat = obs.reshape(-1)  # (row-major: obs[i, j] is flat[i n_obs + j]; faster stores)
+    flat = obs.reshape(-1)  # (C order: obs[i, j] is flat[i n_obs + j])
     bad = False
     for j in range(n_obs):
         col = _column(Zs, Zr, code, row, scale, j, W[j], N)
