@@ -14,6 +14,7 @@ from agents.stats import bootstrap_ci
 from wing_env.report.plots import plt, save_figure
 
 __all__ = [
+    "plot_aggregate_efficacy",
     "plot_benchmark_bars",
     "plot_benchmark_histories",
     "plot_learning_curves",
@@ -163,3 +164,71 @@ def plot_learning_curves(curves: list[dict], path: str | Path, scenario: str) ->
     ax.legend(fontsize=8)
     ax.set_title(f"{scenario}: learning curves", fontsize=10)
     return save_figure(fig, path, BENCH_DPI, crop=False)
+
+
+#: Left end of the aggregate figure's efficacy axis: an interval reaching below it is clipped
+#: (drawn to the edge, its lower end written beside it), so one policy far below the open loop
+#: does not squeeze every other interval of its panel into a line.
+AGGREGATE_XMIN = -1.0
+
+
+def plot_aggregate_efficacy(
+    statistics: dict, path: str | Path, names: list[str], flagged: tuple[str, ...] = ()
+) -> Path:
+    """IQM efficacy with its 95 % CI per controller, one panel per scenario (rliable style).
+
+    As ``rliable.plot_utils.plot_interval_estimates``: one row per controller, the CI as a bar,
+    the IQM as a black tick; open loop (0) and clairvoyant (1) are the dashed lines.
+
+    Parameters
+    ----------
+    statistics : dict
+        ``results.json["statistics"]``.
+    path : str or Path
+        PNG file.
+    names : list of str
+        The controllers, one row each, top to bottom.
+    flagged : tuple of str
+        Scenarios with quiet episodes (their title gets a dagger).
+    """
+    scenarios = list(statistics)
+    colors = plt.get_cmap("tab10")
+    fig, axes = plt.subplots(
+        1,
+        len(scenarios),
+        figsize=(max(6.0, 2.6 * len(scenarios)), 0.42 * len(names) + 1.3),
+        sharey=True,
+        squeeze=False,
+        layout="constrained",
+    )
+    for ax, sc in zip(axes[0], scenarios):
+        per = statistics[sc]["controllers"]
+        lows = [per[c]["efficacy_iqm"]["ci_low"] for c in names if _has_iqm(per, c)]
+        left = max(AGGREGATE_XMIN, min([0.0, *lows]))
+        for k, c in enumerate(names):
+            if not _has_iqm(per, c):
+                continue
+            iv = per[c]["efficacy_iqm"]
+            lo, hi = max(iv["ci_low"], left), max(iv["ci_high"], left)
+            ax.barh(k, hi - lo, left=lo, height=0.6, color=colors(k % 10), alpha=0.75)
+            if iv["estimate"] >= left:
+                ax.vlines(iv["estimate"], k - 0.28, k + 0.28, color="k", alpha=0.6)
+            if iv["ci_high"] < left:  # wholly off the axis: the numbers instead
+                text = f"◀ {iv['estimate']:.3g} [{iv['ci_low']:.3g}, {iv['ci_high']:.3g}]"
+                ax.text(left, k, text, fontsize=7, va="center", ha="left")
+            elif iv["ci_low"] < left:
+                ax.text(left, k, f"◀ {iv['ci_low']:.3g}", fontsize=7, va="center", ha="left")
+        for x in (0.0, 1.0):
+            ax.axvline(x, color="0.4", lw=0.8, ls="--")
+        ax.set_xlim(left - 0.05 * (1.05 - left), 1.05)
+        ax.set_title(f"{sc}{' †' if sc in flagged else ''}", fontsize=10)
+        ax.set_xlabel("IQM efficacy")
+        ax.grid(alpha=0.3, axis="x")
+    axes[0][0].set_yticks(range(len(names)), names)
+    axes[0][0].invert_yaxis()
+    return save_figure(fig, path, BENCH_DPI)
+
+
+def _has_iqm(per: dict, c: str) -> bool:
+    iv = per.get(c, {}).get("efficacy_iqm")
+    return iv is not None and bool(np.isfinite(iv["estimate"]))

@@ -41,7 +41,7 @@ from typing import Any
 from agents import registry, seeds
 from agents.benchmark.presets import FULL, PRESETS, QUICK
 from agents.benchmark.provenance import config_hash, file_sha256, learning_curve, versions
-from agents.benchmark.report import render_report
+from agents.benchmark.report import AGGREGATE_FIGURE, render_report
 from agents.benchmark.summary import rl_targets, summarize
 from agents.benchmark.tasks import (
     CachedChunk,
@@ -199,7 +199,7 @@ REPORT_FIGURES = ("paired", "profile", "learning", "metrics", "history")
 def report_files(scenarios: Sequence[str]) -> list[str]:
     """The names a benchmark report may write into its folder (checked before any work)."""
     figs = [f"{kind}_{sc}.png" for sc in scenarios for kind in REPORT_FIGURES]
-    return ["report.md", "report.html", "results.json", *figs]
+    return ["report.md", "report.html", "results.json", AGGREGATE_FIGURE, *figs]
 
 
 def episode_cache_folder(out_root: str | Path, name: str) -> Path:

@@ -92,7 +92,7 @@ class Document:
                 headers, rows = data
                 head = "".join(f"<th>{html.escape(h)}</th>" for h in headers)
                 trs = "".join(
-                    "<tr>" + "".join(f"<td>{html.escape(self._cell(v))}</td>" for v in r) + "</tr>"
+                    "<tr>" + "".join(f"<td>{self._inline(self._cell(v))}</td>" for v in r) + "</tr>"
                     for r in rows
                 )
                 body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{trs}</tbody></table>")

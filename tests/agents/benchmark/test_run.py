@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from agents import registry, seeds
-from agents.benchmark.report import claims, write_docs_results
+from agents.benchmark.report import AGGREGATE_FIGURE, write_docs_results
 from agents.benchmark.run import run_benchmark
 from agents.evaluate import RECORD_KEYS, evaluate
 
@@ -54,11 +54,16 @@ def test_quick_benchmark_report(bench):
     assert {r["controller"] for r in data["results"]} == set(CONTROLLERS)
     assert "gust" in data["scenarios"] and "numpy" in data["packages"]
     html = (folder / "report.html").read_text()
-    assert html.count("data:image/png;base64") >= 5  # paired, profile, learning, metrics, history
+    assert html.count("data:image/png;base64") >= 6  # aggregate; paired, profile, learning, ...
+    assert (folder / AGGREGATE_FIGURE).is_file()
     assert sorted(p.name for p in (root / "reports").iterdir()) == ["t", "t.episodes"]
     md = (folder / "report.md").read_text()
-    assert "## Learned controllers against their targets" in md
-    assert "## Where learning beats LQG and MPC" in md and "| `gust` | `ppo` | `lqg` |" in md
+    # a quick run on 2 episodes: its budget at the top, the glance table, no target verdicts
+    top = md.split("\n\n")[1]
+    assert top.startswith("**Quick run (`--quick`).**") and "2 episodes per scenario" in top
+    assert "`ppo`: 2 training seeds x " in top and "No target verdicts" in top
+    assert "## At a glance: IQM efficacy [95 % CI]" in md and "| `gust` | 2 |" in md
+    assert "against their targets" not in md and "**missed**" not in md
     assert {t["target"] for t in data["targets"]} == {
         "best SB3 policy >= LQG efficacy",
         "best SB3 policy above open loop (CI > 0)",
@@ -108,6 +113,8 @@ def test_report_docs_regenerates_the_section(bench, tmp_path):
     assert "hand-written text" in first and first.count("benchmark-results:begin") == 1
     assert "Scenario `gust`" in first and "(img/benchmark/profile_gust.png)" in first
     assert (doc.parent / "img" / "benchmark" / "profile_gust.png").exists()
+    assert f"(img/benchmark/{AGGREGATE_FIGURE})" in first
+    assert (doc.parent / "img" / "benchmark" / AGGREGATE_FIGURE).exists()
     write_docs_results(folder / "results.json", doc)  # idempotent: the section is replaced
     assert doc.read_text() == first
     with pytest.raises(ValueError, match="results file"):
@@ -124,42 +131,6 @@ def test_report_docs_regenerates_the_section(bench, tmp_path):
     with pytest.raises(ValueError, match="ablation record"):
         write_docs_results(folder / "results.json", doc, ablations=[bad])
     assert doc.read_text() == text  # nothing half-written
-
-
-def _summary(p_low, p_high, n=20, c="ppo"):
-    iv = {"estimate": 0.5 * (p_low + p_high), "ci_low": p_low, "ci_high": p_high, "n": n}
-    return {
-        "controllers": {
-            c: {"runs": 2, "efficacy_above_bound": 0, "vs": {"lqr": {"p_improvement": iv}}}
-        }
-    }
-
-
-def test_claims_only_where_the_ci_excludes_one_half():
-    assert "exceeds `lqr`'s" in claims(_summary(0.6, 0.9))["hold"][0]
-    assert "`lqr`'s efficacy exceeds `ppo`'s" in claims(_summary(0.1, 0.4))["hold"][0]
-    c = claims(_summary(0.4, 0.7))
-    assert c["hold"] == [] and "contains 0.5" in c["open"][0]
-    few = claims(_summary(0.6, 0.9, n=5))
-    assert few["hold"] == [] and "too few" in few["open"][0]
-    assert claims(_summary(0.6, 0.9, c="openloop")) == {"hold": [], "open": []}
-
-
-def test_claims_state_each_pair_once():
-    iv = {"estimate": 1.0, "ci_low": 1.0, "ci_high": 1.0, "n": 20}
-    lo = {"estimate": 0.0, "ci_low": 0.0, "ci_high": 0.0, "n": 20}
-    summary = {
-        "controllers": {
-            "lqr": {"runs": 1, "efficacy_above_bound": 0, "vs": {"lqg": {"p_improvement": iv}}},
-            "lqg": {"runs": 1, "efficacy_above_bound": 0, "vs": {"lqr": {"p_improvement": lo}}},
-        }
-    }
-    assert claims(summary) == {
-        "hold": [
-            "`lqr`'s efficacy exceeds `lqg`'s: P(lqr > lqg) = 1 [1, 1] (n = 20 episodes x 1 run)."
-        ],
-        "open": [],
-    }
 
 
 def test_benchmark_rejects_unavailable_and_bad_settings(tmp_path):
