@@ -88,7 +88,7 @@ PLOT_METRICS = (
 
 @dataclass(frozen=True)
 class Target:
-    """A target of the best SB3 policy of a scenario, on its IQM efficacy's 95 % CI.
+    """A target of a scenario's learned controllers, on their IQM efficacy's 95 % CI.
 
     Attributes
     ----------
@@ -103,6 +103,8 @@ class Target:
         Added to the reference's efficacy [-].
     strict : bool
         The CI's lower end must exceed the threshold (else reach it).
+    each : bool
+        Judged for every learned controller (else for the best: the highest IQM efficacy).
     """
 
     label: str
@@ -110,16 +112,24 @@ class Target:
     reference: str | None = None
     margin: float = 0.0
     strict: bool = False
+    each: bool = False
 
 
-#: The RL baselines' targets, in report order (per scenario: those that apply, in this order).
+#: The learned controllers' targets (issue 21 §3), in report order (per scenario: those that
+#: apply, in this order). Met only where the lower end of the IQM efficacy's 95 % CI clears the
+#: threshold, so a met target is a claim the CI carries.
 TARGETS = (
-    Target("best SB3 policy >= LQG efficacy", scenario="gust", reference="lqg"),
+    Target("best learned > LQG", scenario="gust", reference="lqg", strict=True),
+    Target("best learned >= LQR", scenario="mach-random", reference="lqr"),
     Target(
-        "best SB3 policy >= lqr-fixed + 0.1",
+        "best learned > lqr-fixed + 0.05",
         scenario="mach-random",
         reference="lqr-fixed",
-        margin=0.1,
+        margin=0.05,
+        strict=True,
     ),
-    Target("best SB3 policy above open loop (CI > 0)", strict=True),
+    Target("best learned > MPC", scenario="servo", reference="mpc", strict=True),
+    Target("best learned > MPC", scenario="saturated", reference="mpc", strict=True),
+    Target("best learned >= LQR", scenario="flutter", reference="lqr"),
+    Target("each algorithm above open loop (CI > 0)", strict=True, each=True),
 )

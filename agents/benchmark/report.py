@@ -186,11 +186,13 @@ def _targets_section(doc, stats: dict[str, Any], level: int) -> None:
     if targets:
         doc.heading("Learned controllers against their targets", level)
         doc.paragraph(
-            "The best SB3 policy per scenario (highest IQM efficacy over training seeds x "
-            "episodes). A target is met only when the lower end of the 95 % CI clears it."
+            "Best learned: the learned controller with the highest IQM efficacy of the "
+            "scenario (over training seeds x episodes); 'each algorithm': every learned "
+            "controller, one row each. The threshold is the reference's IQM efficacy (plus "
+            "the margin); a target is met only when the lower end of the 95 % CI clears it."
         )
         doc.table(
-            ["scenario", "target", "best policy", "threshold", "IQM efficacy [95 % CI]", "met"],
+            ["scenario", "target", "controller", "threshold", "IQM efficacy [95 % CI]", "met"],
             [
                 [
                     f"`{t['scenario']}`",

@@ -137,11 +137,12 @@ def _profiles(names, scores, any_efficacy: bool, kw) -> tuple[np.ndarray, dict[s
 def rl_targets(
     statistics: dict[str, Any], targets: tuple[Target, ...] = TARGETS
 ) -> list[dict[str, Any]]:
-    """The RL baselines' targets, judged on the IQM efficacy's 95 % CI (JSON-ready rows).
+    """The learned controllers' targets, judged on the IQM efficacy's 95 % CI (JSON-ready rows).
 
-    Per scenario the *best SB3 policy* is the learned controller with the highest IQM efficacy
-    (over its training runs x episodes). A target (:data:`agents.benchmark.presets.TARGETS`)
-    is ``met`` only when the lower end of that CI clears its threshold (the reference's IQM
+    Per scenario the *best* learned controller is the one with the highest IQM efficacy (over
+    its training runs x episodes); a target with ``each`` is judged for every learned
+    controller instead, one row each. A target (:data:`agents.benchmark.presets.TARGETS`) is
+    ``met`` only when the lower end of that CI clears its threshold (the reference's IQM
     efficacy plus the margin, or 0), so a met target is a claim the CI carries. A target
     whose reference did not run on the scenario is skipped.
 
@@ -156,7 +157,6 @@ def rl_targets(
         if not learned:
             continue
         best = max(learned, key=lambda c: per[c]["efficacy_iqm"]["estimate"])
-        iv = per[best]["efficacy_iqm"]
         ref = {c: (per[c]["efficacy_iqm"] or {}).get("estimate") for c in per}
         for t in targets:
             if t.scenario not in (None, sc):
@@ -166,20 +166,20 @@ def rl_targets(
             elif ref.get(t.reference) is None:
                 continue
             else:
-                threshold = float(ref[t.reference])
-                if t.margin:
-                    threshold = threshold + t.margin
-            ok = iv["ci_low"] > threshold if t.strict else iv["ci_low"] >= threshold
-            rows.append(
-                {
-                    "scenario": sc,
-                    "target": t.label,
-                    "controller": best,
-                    "threshold": threshold,
-                    "estimate": iv["estimate"],
-                    "ci_low": iv["ci_low"],
-                    "ci_high": iv["ci_high"],
-                    "met": bool(ok and np.isfinite(threshold)),
-                }
-            )
+                threshold = float(ref[t.reference]) + t.margin
+            for c in learned if t.each else [best]:
+                iv = per[c]["efficacy_iqm"]
+                ok = iv["ci_low"] > threshold if t.strict else iv["ci_low"] >= threshold
+                rows.append(
+                    {
+                        "scenario": sc,
+                        "target": t.label,
+                        "controller": c,
+                        "threshold": threshold,
+                        "estimate": iv["estimate"],
+                        "ci_low": iv["ci_low"],
+                        "ci_high": iv["ci_high"],
+                        "met": bool(ok and np.isfinite(threshold)),
+                    }
+                )
     return rows

@@ -65,8 +65,8 @@ def test_quick_benchmark_report(bench):
     assert "## At a glance: IQM efficacy [95 % CI]" in md and "| `gust` | 2 |" in md
     assert "against their targets" not in md and "**missed**" not in md
     assert {t["target"] for t in data["targets"]} == {
-        "best SB3 policy >= LQG efficacy",
-        "best SB3 policy above open loop (CI > 0)",
+        "best learned > LQG",
+        "each algorithm above open loop (CI > 0)",
     }
 
 

@@ -25,13 +25,24 @@ def _stats(learned_iv, lqg=0.5, fixed=0.3):
 
 def test_targets_are_met_only_when_the_ci_clears_them():
     rows = rl_targets(_stats(_iv(0.6, 0.55, 0.7)))
-    by = {(r["scenario"], r["target"]): r for r in rows}
-    assert by[("gust", "best SB3 policy >= LQG efficacy")]["met"]
-    assert by[("gust", "best SB3 policy >= LQG efficacy")]["controller"] == "ppo"
-    assert by[("mach-random", "best SB3 policy >= lqr-fixed + 0.1")]["met"]  # 0.55 >= 0.4
+    by = {(r["scenario"], r["target"], r["controller"]): r for r in rows}
+    assert by[("gust", "best learned > LQG", "ppo")]["met"]  # 0.55 > 0.5
+    assert by[("mach-random", "best learned > lqr-fixed + 0.05", "ppo")]["met"]  # 0.55 > 0.35
     rows = rl_targets(_stats(_iv(0.6, 0.45, 0.7)))  # estimate above LQG, CI not
-    by = {(r["scenario"], r["target"]): r for r in rows}
-    assert not by[("gust", "best SB3 policy >= LQG efficacy")]["met"]
-    assert by[("gust", "best SB3 policy above open loop (CI > 0)")]["met"]
+    by = {(r["scenario"], r["target"], r["controller"]): r for r in rows}
+    assert not by[("gust", "best learned > LQG", "ppo")]["met"]
+    assert by[("gust", "each algorithm above open loop (CI > 0)", "ppo")]["met"]
     rows = rl_targets(_stats(_iv(0.05, 0.0, 0.1)))
     assert not [r for r in rows if r["target"].endswith("(CI > 0)") and r["met"]]
+    # a strict target is not met at equality; references that did not run are skipped
+    rows = rl_targets(_stats(_iv(0.6, 0.5, 0.7)))
+    assert not next(r for r in rows if r["target"] == "best learned > LQG")["met"]
+    assert not [r for r in rows if "LQR" in r["target"] or "MPC" in r["target"]]
+
+
+def test_each_algorithm_is_judged_where_a_target_says_so():
+    rows = rl_targets(_stats(_iv(0.6, 0.55, 0.7)))
+    each = [r for r in rows if r["scenario"] == "gust" and r["target"].startswith("each")]
+    assert [(r["controller"], r["met"]) for r in each] == [("ppo", True), ("sac", False)]
+    best = [r for r in rows if r["scenario"] == "gust" and r["target"].startswith("best")]
+    assert [r["controller"] for r in best] == ["ppo"]  # the highest IQM only
