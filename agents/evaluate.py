@@ -38,6 +38,7 @@ __all__ = [
     "aggregate",
     "episode_returns",
     "evaluate",
+    "reference_gap",
     "run_chunk",
     "run_episode",
 ]
@@ -199,6 +200,28 @@ def episode_returns(
     """The return of each seeded episode (one chunk), e.g. a tuning objective's."""
     chunk = EpisodeChunk(scenario, controller, tuple(int(s) for s in seeds), model)
     return [float(r["return"]) for r in run_chunk(chunk)]
+
+
+def reference_gap(scenario: str, episodes: int, env_id: str | None = None) -> float:
+    """R_LQR - R_open on the evaluation callback's episodes: the plateau criterion's scale.
+
+    The mean return of LQR minus the open loop's over the seeds ``EVAL_SEED + i``
+    (``i < episodes``), the episodes a training run's evaluation callback plays
+    (:mod:`agents.learned.plateau`) [-].
+    """
+    from agents.seeds import EVAL_SEED
+
+    seeds = tuple(EVAL_SEED + i for i in range(episodes))
+    kw = () if env_id is None else (("env_id", env_id),)
+    means = {
+        c: float(
+            np.mean(
+                [r["return"] for r in run_chunk(EpisodeChunk(scenario, c, seeds, None, None, kw))]
+            )
+        )
+        for c in ("openloop", "lqr")
+    }
+    return means["lqr"] - means["openloop"]
 
 
 def _paired(episodes: list[dict[str, Any]]) -> None:

@@ -1,98 +1,288 @@
-"""Training throughput: env steps/s of each algorithm on the wing env vs SB3 on CartPole-v1.
+"""Training throughput: each shipped config end to end vs its learner alone, and the split.
 
-    python scripts/bench_training.py [--steps-ppo 16384] [--steps-off 3000] [--repeats 1]
+    python scripts/bench_training.py [--algos ppo,sac,td3] [--steps 1000000]
+        [--steps-off 100000] [--scenario gust] [--no-split]
 
-Each algorithm trains with the hyperparameters of ``configs/agents/<algo>.yaml`` (n_envs,
-network, batch size, update ratio) for the same number of env steps on the wing env (the
-``gust`` scenario, through the batched SB3 adapter that ``wing-env train`` uses) and on
-CartPole-v1 (SB3's ``DummyVecEnv``, the usual reference), in one run, on one thread. SAC and
-TD3 need a continuous action, so CartPole's is exposed as ``Box(-1, 1)`` and pushed left for
-a < 0, right otherwise (one comparison per call, negligible next to the env). The ratio
-wing / CartPole says what the wing env costs a learner: 1.0 means it is as cheap as CartPole.
-Both use ``learning_starts = min(config, 500)`` so off-policy updates dominate as in training.
+For each algorithm, in one run (one BLAS thread, one torch thread, as ``wing-env train``):
+
+- **end to end**: a ``wing-env train`` subprocess with the shipped ``configs/agents/<algo>.yaml``
+  (its v2 block: n_envs, network, batch, update ratio), start-up, evaluation callbacks and
+  checkpoints included: env steps / wall time of the whole process;
+- **learner only**: the same SB3 class and hyperparameters on :class:`ZeroCostVecEnv`, an
+  SB3 ``VecEnv`` of the same shapes whose step costs nothing (no VecNormalize, no callbacks):
+  the most a learner of this config can do here;
+- their **ratio** (1.0: training runs at the learner's own speed);
+- the **split** of an in-process ``agents.learned.train.train`` run of the same config into
+  env steps (all wrappers), policy forward (rollout actions), buffer (adds, returns, samples),
+  gradient steps, evaluation callbacks, checkpoints, and the rest of ``learn``; and the cost of
+  one gradient update [ms].
+
+The target of issue 21 is PPO's ratio >= 0.8 over 1M steps on an idle machine. Timings are
+printed, never asserted: run this script, do not test it.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from collections import defaultdict
+from contextlib import contextmanager
+from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
-import torch
-from threadpoolctl import threadpool_limits
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
-class ContinuousCartPole(gym.ActionWrapper):
-    """CartPole-v1 with a ``Box(-1, 1, (1,))`` action: push left for a < 0, right otherwise."""
+class ZeroCostVecEnv(VecEnv):
+    """A ``VecEnv`` of the wing env's shapes whose step costs nothing.
 
-    def __init__(self, env: gym.Env) -> None:
-        super().__init__(env)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+    Observations are zeros, rewards zeros; every env ends (truncated) every ``episode_steps``
+    steps with its terminal observation, as the batched env's same-step autoreset does.
+    """
 
-    def action(self, action):
-        """The discrete push of a continuous action."""
-        return int(action[0] >= 0.0)
+    def __init__(self, num_envs: int, obs_space, act_space, episode_steps: int) -> None:
+        super().__init__(num_envs, obs_space, act_space)
+        self._obs = np.zeros((num_envs, *obs_space.shape), np.float32)
+        self._zeros = np.zeros(num_envs, np.float32)
+        self._t = 0
+        self.episode_steps = int(episode_steps)
+
+    def reset(self):
+        """Zeros."""
+        return self._obs.copy()
+
+    def step_async(self, actions) -> None:
+        """Nothing to do."""
+
+    def step_wait(self):
+        """Zeros; all envs end together every ``episode_steps`` steps."""
+        self._t += 1
+        done = self._t % self.episode_steps == 0
+        dones = np.full(self.num_envs, done)
+        if done:
+            term = {"terminal_observation": self._obs[0], "TimeLimit.truncated": True}
+            infos = [dict(term) for _ in range(self.num_envs)]
+        else:
+            infos = [{} for _ in range(self.num_envs)]
+        return self._obs.copy(), self._zeros.copy(), dones, infos
+
+    def close(self) -> None:
+        """Nothing to close."""
+
+    def get_attr(self, attr_name, indices=None):
+        """No attributes."""
+        return [None] * self.num_envs
+
+    def set_attr(self, attr_name, value, indices=None) -> None:
+        """No attributes."""
+
+    def env_method(self, method_name, *args, indices=None, **kwargs):
+        """No methods."""
+        return [None] * self.num_envs
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        """Not wrapped."""
+        return [False] * self.num_envs
 
 
-def _model(algo: str, venv, hp: dict):
+def _train_kwargs(algo: str, scenario: str, steps: int, out: Path) -> dict:
+    return dict(
+        algo=algo,
+        scenario=scenario,
+        seed=0,
+        timesteps=steps,
+        out=out,
+        progress_bar=False,
+    )
+
+
+def end_to_end(algo: str, scenario: str, steps: int, folder: Path) -> float:
+    """Wall time [s] of a ``wing-env train`` process (start-up and evaluations included)."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONPATH=str(ROOT))
+    cmd = [sys.executable, "-m", "wing_env.cli", "train", "--algo", algo, "--scenario", scenario]
+    cmd += ["--timesteps", str(steps), "--out", str(folder), "--no-progress"]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, cwd=ROOT)
+    return time.perf_counter() - t0
+
+
+def _sb3_model(algo: str, venv, steps: int):
+    """The shipped config's SB3 model on ``venv`` (the settings ``wing-env train`` resolves)."""
+    from agents.learned.train import _settings
     from agents.registry import algo_class
+    from wing_env import ENV_ID
 
-    hp = dict(hp)  # validated, policy_kwargs already a dict (agents.learned.hyperparams)
-    for key in ("n_envs", "n_timesteps", "normalize", "policy"):
-        hp.pop(key, None)
-    noise = hp.pop("noise_type", None)
-    std = float(hp.pop("noise_std", 0.1))
-    if noise is not None:
-        from stable_baselines3.common.noise import NormalActionNoise
-
-        hp["action_noise"] = NormalActionNoise(np.zeros(1), std * np.ones(1))
-    if "learning_starts" in hp:
-        hp["learning_starts"] = min(int(hp["learning_starts"]), 500)
-    return algo_class(algo)("MlpPolicy", venv, seed=0, verbose=0, **hp)
+    run = _settings(algo, "gust", 0, steps, None, n_envs=None, eval_episodes=5,
+                    eval_freq=None, checkpoint_freq=None, env_id=ENV_ID)  # fmt: skip
+    return algo_class(algo)(run.policy, venv, seed=0, verbose=0, **run.hp), run
 
 
-def _rate(algo: str, venv, hp: dict, steps: int) -> float:
-    from stable_baselines3.common.vec_env import VecNormalize
+def learner_only(algo: str, steps: int) -> tuple[float, int]:
+    """(env steps/s, n_envs) of the shipped config's learner on :class:`ZeroCostVecEnv`."""
+    from agents.learned.train import _settings
+    from agents.learned.vec_adapter import make_sb3_vec_env
+    from wing_env import ENV_ID
 
-    model = _model(algo, VecNormalize(venv, gamma=hp.get("gamma", 0.99)), hp)
+    run = _settings(algo, "gust", 0, steps, None, n_envs=None, eval_episodes=5,
+                    eval_freq=None, checkpoint_freq=None, env_id=ENV_ID)  # fmt: skip
+    shapes = make_sb3_vec_env(1, 0, "gust")
+    episode_steps = int(shapes.venv.horizon)
+    zero = ZeroCostVecEnv(run.n_envs, shapes.observation_space, shapes.action_space, episode_steps)
+    shapes.close()
+    model, _ = _sb3_model(algo, zero, steps)
     t0 = time.perf_counter()
     model.learn(steps)
-    return model.num_timesteps / (time.perf_counter() - t0)
+    return model.num_timesteps / (time.perf_counter() - t0), run.n_envs
+
+
+class Split:
+    """Exclusive wall time per bucket of methods patched for the duration of a run.
+
+    A call inside another timed call pauses the outer bucket, except inside an absorbing
+    bucket (evaluation, checkpoints), which keeps all the time spent within it.
+    """
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = defaultdict(float)
+        self.calls: dict[str, int] = defaultdict(int)
+        self._stack: list[list] = []  # [bucket, start, absorbing]
+
+    def timed(self, func, bucket: str, absorbing: bool = False):
+        """``func`` timed into ``bucket``."""
+
+        def wrapper(*args, **kwargs):
+            if self._stack and self._stack[-1][2]:
+                return func(*args, **kwargs)
+            now = time.perf_counter()
+            if self._stack:
+                outer = self._stack[-1]
+                self.seconds[outer[0]] += now - outer[1]
+            self._stack.append([bucket, now, absorbing])
+            try:
+                return func(*args, **kwargs)
+            finally:
+                b, start, _ = self._stack.pop()
+                end = time.perf_counter()
+                self.seconds[b] += end - start
+                self.calls[b] += 1
+                if self._stack:
+                    self._stack[-1][1] = end
+
+        return wrapper
+
+
+def _targets(algo: str):
+    """(owner, method, bucket, absorbing) of the split's patched methods."""
+    from stable_baselines3.common.base_class import BaseAlgorithm
+    from stable_baselines3.common.buffers import ReplayBuffer, RolloutBuffer
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv as Base
+
+    from agents.learned.callbacks import AtomicCheckpoint, SeededEval
+    from agents.registry import algo_class
+
+    return [
+        (SeededEval, "_on_step", "evaluation", True),
+        (AtomicCheckpoint, "_save", "checkpoints", True),
+        (Base, "step", "env", False),
+        (ActorCriticPolicy, "forward", "policy forward", False),
+        (BaseAlgorithm, "predict", "policy forward", False),
+        (RolloutBuffer, "add", "buffer", False),
+        (RolloutBuffer, "compute_returns_and_advantage", "buffer", False),
+        (RolloutBuffer, "_get_samples", "buffer", False),
+        (ReplayBuffer, "add", "buffer", False),
+        (ReplayBuffer, "sample", "buffer", False),
+        (algo_class(algo), "train", "gradient steps", False),
+        (algo_class(algo), "learn", "learn", False),
+    ]
+
+
+@contextmanager
+def patched(split: Split, algo: str):
+    """Patch the split's methods for the duration (restored after)."""
+    saved = []
+    for owner, name, bucket, absorbing in _targets(algo):
+        original = owner.__dict__.get(name, getattr(owner, name))
+        saved.append((owner, name, owner.__dict__.get(name)))
+        setattr(owner, name, split.timed(original, bucket, absorbing))
+    try:
+        yield split
+    finally:
+        for owner, name, before in reversed(saved):
+            if before is None:
+                delattr(owner, name)
+            else:
+                setattr(owner, name, before)
+
+
+def split_run(algo: str, scenario: str, steps: int, folder: Path) -> tuple[Split, float]:
+    """The split of an in-process training run, and its wall time [s] (set-up included)."""
+    from agents.learned.train import train
+
+    split = Split()
+    t0 = time.perf_counter()
+    with patched(split, algo):
+        train(**_train_kwargs(algo, scenario, steps, folder))
+    return split, time.perf_counter() - t0
+
+
+def _print_split(split: Split, wall: float, updates: int) -> None:
+    learn = split.seconds.pop("learn", 0.0)  # exclusive: learn's own loop
+    total = learn + sum(split.seconds.values())
+    parts = {**split.seconds, "rest of learn": learn, "set-up": wall - total}
+    print("    " + ", ".join(f"{k} {v:.1f} s ({v / wall:.0%})" for k, v in parts.items()))
+    if updates:
+        grad = split.seconds.get("gradient steps", 0.0)
+        print(f"    gradient steps: {updates} updates, {1e3 * grad / updates:.2f} ms per update")
+
+
+def _updates(algo: str, folder: Path) -> int:
+    """Gradient updates of a finished run (SB3's ``_n_updates`` in its model.zip)."""
+    import json
+    import zipfile
+
+    with zipfile.ZipFile(folder / "model.zip") as z:
+        data = json.loads(z.read("data"))
+    return int(data.get("_n_updates", 0))
 
 
 def main() -> None:
-    """Print steps/s and the ratio for each algorithm."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
-
-    from agents.learned.hyperparams import load_hyperparameters
-    from agents.learned.vec_adapter import make_sb3_vec_env
-    from agents.registry import algo_spec
+    """Print, per algorithm: end to end, learner only, ratio and the split."""
+    import torch
+    from threadpoolctl import threadpool_limits
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--steps-ppo", type=int, default=16384)
-    p.add_argument("--steps-off", type=int, default=3000)
     p.add_argument("--algos", default="ppo,sac,td3")
+    p.add_argument("--steps", type=int, default=1_000_000, help="env steps of on-policy runs")
+    p.add_argument("--steps-off", type=int, default=100_000, help="env steps of off-policy runs")
+    p.add_argument("--scenario", default="gust")
+    p.add_argument("--no-split", action="store_true", help="skip the in-process split run")
     a = p.parse_args()
     torch.set_num_threads(1)
-    print(
-        f"{'algo':5s} {'n_envs':>6s} {'steps':>7s} {'wing [1/s]':>11s} "
-        f"{'CartPole [1/s]':>15s} {'ratio':>6s}"
-    )
-    with threadpool_limits(1):
+    from agents.registry import algo_spec
+
+    print(f"{'algo':5s} {'n_envs':>6s} {'steps':>8s} {'train [1/s]':>12s} "
+          f"{'learner [1/s]':>14s} {'ratio':>6s}")  # fmt: skip
+    with threadpool_limits(1), tempfile.TemporaryDirectory() as tmp:
         for algo in a.algos.split(","):
-            hp = load_hyperparameters(algo)
-            n = int(hp["n_envs"])
-            on_policy = algo_spec(algo).on_policy
-            steps = a.steps_ppo if on_policy else a.steps_off + 500
-            wing = _rate(algo, VecMonitor(make_sb3_vec_env(n, 0, "gust")), hp, steps)
-
-            def cart(discrete: bool = on_policy):  # PPO takes the discrete CartPole
-                env = gym.make("CartPole-v1")
-                return env if discrete else ContinuousCartPole(env)
-
-            ref = _rate(algo, VecMonitor(DummyVecEnv([cart] * n)), hp, steps)
-            print(f"{algo:5s} {n:6d} {steps:7d} {wing:11.0f} {ref:15.0f} {wing / ref:6.2f}")
+            steps = a.steps if algo_spec(algo).on_policy else a.steps_off
+            wall = end_to_end(algo, a.scenario, steps, Path(tmp) / f"{algo}-e2e")
+            learner, n_envs = learner_only(algo, steps)
+            rate = steps / wall
+            print(f"{algo:5s} {n_envs:6d} {steps:8d} {rate:12.0f} {learner:14.0f} "
+                  f"{rate / learner:6.2f}", flush=True)  # fmt: skip
+            if not a.no_split:
+                folder = Path(tmp) / f"{algo}-split"
+                split, s_wall = split_run(algo, a.scenario, steps, folder)
+                print(f"    in-process train(): {s_wall:.1f} s; the process: {wall:.1f} s "
+                      f"(imports and start-up {wall - s_wall:.1f} s)")  # fmt: skip
+                _print_split(split, s_wall, _updates(algo, folder))
 
 
 if __name__ == "__main__":

@@ -374,9 +374,10 @@ def _train_tasks(plan: _Plan, runs_root: Path, quick: bool, target) -> list[Trai
             budget[algo],
             str(runs_root / f"{algo}-{sc}-seed{ts}"),
             preset["eval_episodes"],
-            _eval_freq(budget[algo], hps[algo], 2 if quick else 5),
+            _eval_freq(budget[algo], hps[algo], 2 if quick else preset.get("evaluations", 5)),
             preset["n_envs"],
             plan.env_id,
+            preset.get("plateau_fraction"),
         )
         for algo in plan.learned
         for sc in plan.scenarios
@@ -536,6 +537,7 @@ def _metadata(plan: _Plan, train_tasks, complete, restarted, wing, scen_json) ->
                 "reused": complete[t.out],
                 "retrained_after_interruption": restarted[t.out],
                 "resumed": complete[t.out] or restarted[t.out],
+                **_convergence(t),
             }
             for t in train_tasks
         ],
@@ -544,6 +546,15 @@ def _metadata(plan: _Plan, train_tasks, complete, restarted, wing, scen_json) ->
         "unavailable_controllers": plan.missing_controllers,
         "unavailable_scenarios": plan.missing_scenarios,
     }
+
+
+def _convergence(task) -> dict[str, Any]:
+    """``{"convergence": ...}``: how a run to a plateau ended (its ``convergence.json``)."""
+    if task.plateau_fraction is None:
+        return {}  # a fixed budget: the records of such runs stay as they were
+    from agents.learned.plateau import read_convergence
+
+    return {"convergence": read_convergence(Path(task.out))}
 
 
 def _write_report(target, results, histories, command: str, name: str) -> Path:

@@ -30,6 +30,7 @@ __all__ = [
     "run_cached_chunk",
     "run_complete",
     "run_train_task",
+    "task_plateau",
 ]
 
 
@@ -51,30 +52,52 @@ class TrainTask:
     eval_freq: int | None = None
     n_envs: int | None = None
     env_id: str | None = None
+    plateau_fraction: float | None = None  # train to a plateau (agents.learned.plateau), capped
+    min_timesteps: int | None = None  # no plateau stop before (default: a quarter of the cap)
 
 
 def run_complete(out: Path, timesteps: int) -> bool:
     """True when a run folder holds a finished run of ``timesteps`` and its exported policy.
 
-    Only a readable ``run.json`` counts (:func:`agents.learned.run_folder.read_run_settings`);
-    a corrupt one makes the run unfinished, so it is trained again.
+    Finished: its last checkpoint is at ``timesteps``, or its ``convergence.json`` says it
+    stopped at its plateau at its last checkpoint. Only readable ``run.json`` and
+    ``convergence.json`` count (:func:`agents.learned.run_folder.read_run_settings`); a corrupt
+    one makes the run unfinished, so it is trained again.
     """
     from agents.learned.exported import is_exported_policy
+    from agents.learned.plateau import read_convergence
     from agents.learned.run_folder import latest_checkpoint, read_run_settings
 
     try:
         settings = read_run_settings(out)
+        ended = read_convergence(out) if out.is_dir() else None
     except ArtefactError:
         return False
     last = latest_checkpoint(out)
+    if last is None or settings is None or settings.get("timesteps") != timesteps:
+        return False
+    at_plateau = ended is not None and ended["stopped"] == "plateau" and ended["steps"] == last[0]
     return (
-        settings is not None
-        and settings.get("timesteps") == timesteps
-        and (out / "model.zip").is_file()
+        (out / "model.zip").is_file()
         and is_exported_policy(out / "policy")
-        and last is not None
-        and last[0] >= timesteps
+        and (last[0] >= timesteps or at_plateau)
     )
+
+
+def task_plateau(task: TrainTask):
+    """The task's :class:`agents.learned.plateau.Plateau` (None: a fixed budget).
+
+    Its gap is measured on the evaluation callback's episodes
+    (:func:`agents.evaluate.reference_gap`).
+    """
+    if task.plateau_fraction is None:
+        return None
+    from agents.evaluate import reference_gap
+    from agents.learned.plateau import Plateau
+
+    floor = task.min_timesteps if task.min_timesteps is not None else task.timesteps // 4
+    gap = reference_gap(task.scenario, task.eval_episodes, task.env_id)
+    return Plateau(float(task.plateau_fraction), max(1, int(floor)), gap)
 
 
 def run_train_task(task: TrainTask) -> str:
@@ -109,6 +132,7 @@ def run_train_task(task: TrainTask) -> str:
         progress_bar=False,
         restart=not done and out.exists(),
         env_id=task.env_id,
+        plateau=task_plateau(task),
     )
     if not done:
         export_policy(out, out / "policy")

@@ -72,7 +72,15 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-RUN_ENTRIES = ("run.json", "model.zip", "vecnormalize.json", "checkpoints", "eval", "tb")
+RUN_ENTRIES = (
+    "run.json",
+    "model.zip",
+    "vecnormalize.json",
+    "convergence.json",
+    "checkpoints",
+    "eval",
+    "tb",
+)
 _SUBFOLDERS = ("checkpoints", "eval", "tb")  # written into by training: never symlinks
 _CKPT = re.compile(r"model_(\d+)_steps\.zip$")
 
@@ -86,7 +94,7 @@ _OWNED_IN = {
 }
 _TB_RUN = re.compile("(" + "|".join(a.tensorboard_prefix for a in ALGO_SPECS.values()) + r")_\d+")
 _TB_FILE = re.compile(r"events\.out\.tfevents\.[A-Za-z0-9._-]+")
-_TOP_OWNED = re.compile(r"run\.json|model\.zip|vecnormalize\.json")
+_TOP_OWNED = re.compile(r"run\.json|model\.zip|vecnormalize\.json|convergence\.json")
 
 
 # --------------------------------------------------------------------------- run folder

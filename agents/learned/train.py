@@ -44,6 +44,13 @@ import numpy as np
 
 from agents.learned.frames import stack_frames
 from agents.learned.hyperparams import load_hyperparameters
+from agents.learned.plateau import (
+    CONVERGENCE_FILE,
+    Plateau,
+    StopOnPlateau,
+    convergence_record,
+    read_convergence,
+)
 from agents.learned.run_folder import (
     check_run_settings,
     checkpoints,
@@ -71,7 +78,7 @@ from agents.learned.sb3_files import (
 from agents.registry import algo_class, algo_spec
 from agents.seeds import EVAL_SEED
 from wing_env.config_core import ConfigError
-from wing_env.report.io import ArtefactError, PickleRefused
+from wing_env.report.io import ArtefactError, PickleRefused, atomic_write_text
 from wing_env.threads import single_threaded_torch
 
 __all__ = ["eval_steps", "rollout_steps", "train"]
@@ -154,6 +161,7 @@ def train(
     trust_pickle: bool = False,
     restart: bool = False,
     env_id: str | None = None,
+    plateau: Plateau | None = None,
 ) -> Path:
     """Train (or resume) an SB3 policy on a scenario; returns the run folder.
 
@@ -191,6 +199,12 @@ def train(
     env_id : str, optional
         Env id (its scenario set resolves ``scenario``); default :data:`wing_env.ENV_ID`.
         Recorded in ``run.json``; a run folder of another env id is not resumed.
+    plateau : agents.learned.plateau.Plateau, optional
+        Stop before ``timesteps`` (then the cap) once the evaluation curve has plateaued
+        (:mod:`agents.learned.plateau`); evaluations default to about every tenth of its
+        ``min_timesteps``. Recorded in ``run.json``; how the run ended is written to
+        ``convergence.json``. A run that stopped at its plateau is finished: resuming it
+        trains no further.
 
     Raises
     ------
@@ -220,11 +234,12 @@ def train(
         eval_freq=eval_freq,
         checkpoint_freq=checkpoint_freq,
         env_id=env_id,
+        plateau=plateau,
     )
     base_venv = _make_train_env(scenario, run.n_envs, seed, env_id)
     _check_network(algo, run, base_venv, config)  # the env's sizes, before any file is written
     out, existing = _open_run_folder(Path(out), algo, run.record, trust_pickle, restart)
-    eval_env = _make_eval_env(scenario, run.normalize, run.frame_stack, env_id)
+    eval_env = _make_eval_env(scenario, run.normalize, run.frame_stack, env_id, eval_episodes)
     tb = _tensorboard_folder(out)
     found = checkpoints(out) if existing else []
     if found:
@@ -250,8 +265,10 @@ def train(
         venv = stack_frames(venv, run.frame_stack)
         model = cls(run.policy, venv, seed=seed, verbose=0, tensorboard_log=tb, **run.hp)
     start = model.num_timesteps
-    callbacks = _callbacks(out, run, eval_env, start, eval_episodes)  # checks the eval log
-    remaining = run.total - start
+    stop = None if plateau is None else StopOnPlateau(plateau)
+    callbacks = _callbacks(out, run, eval_env, start, eval_episodes, stop)  # checks the eval log
+    ended = read_convergence(out) if found else None
+    remaining = 0 if ended and ended.get("stopped") == "plateau" else run.total - start
     if remaining > 0:
         model.learn(
             remaining,
@@ -260,6 +277,10 @@ def train(
             progress_bar=progress_bar and _has_progress_bar(),
         )
     _save_run(model, out, "")
+    if remaining > 0 or ended is None:
+        verdict = None if stop is None else stop.verdict
+        record = convergence_record(plateau, verdict, int(model.num_timesteps), run.total)
+        atomic_write_text(out / CONVERGENCE_FILE, json.dumps(record, indent=2) + "\n")
     venv.close()
     eval_env.close()
     return out
@@ -292,6 +313,7 @@ def _settings(
     eval_freq: int | None,
     checkpoint_freq: int | None,
     env_id: str,
+    plateau: Plateau | None = None,
 ) -> _RunSettings:
     """The config's block with the overrides, checked (one-line ConfigError each)."""
     from agents.envs import scenario_set_of
@@ -324,6 +346,8 @@ def _settings(
         from stable_baselines3.common.noise import NormalActionNoise
 
         hp["action_noise"] = NormalActionNoise(np.zeros(1), noise_std * np.ones(1))
+    if eval_freq is None and plateau is not None:
+        eval_freq = max(1, min(plateau.min_timesteps, total) // 10)
     every = eval_steps(total, rollout_steps(algo, hp, n_envs), eval_freq)
     ckpt_steps = max(1, checkpoint_freq or max(total // 5, 1))
     record = run_settings_record(
@@ -340,6 +364,8 @@ def _settings(
             "eval_episodes": eval_episodes,
             "eval_freq": every,
             "checkpoint_freq": ckpt_steps,
+            # only when given: the runs before the criterion keep their settings_sha256
+            **({} if plateau is None else {"plateau": plateau.record()}),
             # recorded, not in settings_sha256
             "scenario_sha256": scenario_sha256(scenario, scenario_set_of(env_id)),
         }
@@ -371,8 +397,6 @@ def _open_run_folder(
     out: Path, algo: str, settings: dict[str, Any], trust_pickle: bool, restart: bool
 ) -> tuple[Path, bool]:
     """Check (or clear, ``restart``) the run folder, then write ``run.json``: (folder, resume?)."""
-    from wing_env.report.io import atomic_write_text
-
     out, existing = prepare_run_folder(out, trust_pickle=trust_pickle)
     if existing:
         previous = read_run_settings(out)
@@ -392,13 +416,17 @@ def _open_run_folder(
     return out, existing
 
 
-def _make_eval_env(scenario: str, normalize: bool, frame_stack: int, env_id: str):
-    """The callback's evaluation env: one env with the training env's wrappers (not training)."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
+def _make_eval_env(scenario: str, normalize: bool, frame_stack: int, env_id: str, n_episodes: int):
+    """The callback's evaluation env: ``n_episodes`` batched wings, the training env's wrappers.
 
-    from agents.envs import make_env
+    All episodes of an evaluation run at once, one policy forward per step for every wing
+    (SB3's ``evaluate_policy`` gives env i exactly one episode when there are as many envs as
+    episodes); :class:`agents.learned.callbacks.SeededEval` seeds env i with ``EVAL_SEED + i``
+    before each evaluation. The statistics are not updated (``training=False``).
+    """
+    from stable_baselines3.common.vec_env import VecNormalize
 
-    eval_env = VecMonitor(DummyVecEnv([lambda: make_env(scenario, env_id)]))  # as venv
+    eval_env = _make_train_env(scenario, n_episodes, EVAL_SEED, env_id)
     if normalize:
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
     return stack_frames(eval_env, frame_stack)
@@ -413,8 +441,11 @@ def _tensorboard_folder(out: Path) -> str | None:
     return str(out / "tb")
 
 
-def _callbacks(out: Path, run: _RunSettings, eval_env, start: int, eval_episodes: int):
-    """Atomic checkpoints at rollout starts and the seeded evaluations, from step ``start``."""
+def _callbacks(out: Path, run: _RunSettings, eval_env, start: int, eval_episodes: int, stop=None):
+    """Atomic checkpoints at rollout starts and the seeded evaluations, from step ``start``.
+
+    ``stop`` (a :class:`agents.learned.plateau.StopOnPlateau`) runs after each evaluation.
+    """
     from stable_baselines3.common.callbacks import CallbackList
 
     from agents.learned.callbacks import AtomicCheckpoint, SeededEval
@@ -430,6 +461,7 @@ def _callbacks(out: Path, run: _RunSettings, eval_env, start: int, eval_episodes
                 start_steps=start,
                 log_path=str(out / "eval"),
                 best_model_save_path=None,
+                callback_after_eval=stop,
                 deterministic=True,
                 warn=False,
                 verbose=0,

@@ -38,6 +38,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     load_hyperparameters(args.algo, args.agent_config)  # a ConfigError before any folder
     out = args.out or f"runs/{args.algo}-{args.scenario}"
     prepare_run_folder(out, option="--out", trust_pickle=args.trust_pickle)
+    plateau = _plateau(args)
     path = train(
         args.algo,
         args.scenario,
@@ -50,9 +51,27 @@ def cmd_train(args: argparse.Namespace) -> int:
         progress_bar=not args.no_progress,
         trust_pickle=args.trust_pickle,
         restart=args.restart,
+        plateau=plateau,
     )
     print(f"model written to {path}/model.zip")
     return 0
+
+
+def _plateau(args: argparse.Namespace):
+    """``--until-plateau F``: the plateau criterion, its gap measured on the callback's episodes."""
+    if args.until_plateau is None:
+        if args.min_timesteps is not None:
+            raise UserError("--min-timesteps: only with --until-plateau")
+        return None
+    from agents.evaluate import reference_gap
+    from agents.learned.hyperparams import load_hyperparameters
+    from agents.learned.plateau import Plateau
+
+    cap = args.timesteps
+    if cap is None:
+        cap = int(load_hyperparameters(args.algo, args.agent_config)["n_timesteps"])
+    floor = args.min_timesteps if args.min_timesteps is not None else max(1, cap // 4)
+    return Plateau(args.until_plateau, floor, reference_gap(args.scenario, 5))
 
 
 def add_train(sub: Subparsers) -> None:
@@ -88,6 +107,20 @@ def add_train(sub: Subparsers) -> None:
         "--checkpoint-freq",
         type=number("int", 1, 10**12),
         help="env steps between checkpoints",
+    )
+    p.add_argument(
+        "--until-plateau",
+        type=number("float", 0, 1, lo_open=True, hi_open=True),
+        metavar="F",
+        help="stop before --timesteps (the cap) once the last quarter of training improved the "
+        "best evaluation return by less than F of the open-loop -> LQR gap (e.g. 0.02); "
+        "written to convergence.json",
+    )
+    p.add_argument(
+        "--min-timesteps",
+        type=number("int", 1, 10**12),
+        help="with --until-plateau: no stop before this many env steps (default a quarter of "
+        "the cap)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(

@@ -16,19 +16,19 @@ wing_env/GustAlleviation-v1:
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=[32, 32], log_std_init=-1.187)"
-# v2 (the default env id): v1's tuned values, not yet tuned on the v2 scenarios;
-# retune: python scripts/tune_agents.py --algo ppo ... --write-config (keeps the v1 block).
+# v2 (the default env id): batched training in the massively parallel style (Isaac Gym /
+# Brax PPO: many wings per step, short rollouts, large minibatches); issue 21.
 wing_env/GustAlleviation-v2:
-  n_envs: 8
-  n_timesteps: 60000.0
+  n_envs: 256
+  n_timesteps: 2000000.0
   policy: "MlpPolicy"
   normalize: true
-  n_steps: 128
-  batch_size: 128
-  n_epochs: 10
+  n_steps: 64
+  batch_size: 4096
+  n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
-  learning_rate: 0.0009219772166898655
+  learning_rate: 0.0003
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: "dict(net_arch=[32, 32], log_std_init=-1.187)"
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
