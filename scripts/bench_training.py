@@ -1,7 +1,7 @@
 """Training throughput: each shipped config end to end vs its learner alone, and the split.
 
     python scripts/bench_training.py [--algos ppo,sac,td3] [--steps 1000000]
-        [--steps-off 100000] [--scenario gust] [--no-split]
+        [--steps-off 100000] [--scenario gust] [--no-split] [--write]
 
 For each algorithm, in one run (one BLAS thread, one torch thread, as ``wing-env train``):
 
@@ -18,7 +18,8 @@ For each algorithm, in one run (one BLAS thread, one torch thread, as ``wing-env
   one gradient update [ms].
 
 The target of issue 21 is PPO's ratio >= 0.8 over 1M steps on an idle machine. Timings are
-printed, never asserted: run this script, do not test it.
+printed, never asserted: run this script, do not test it. ``--write`` puts the printed lines
+(with the command, the machine's load and CPU count) into docs/performance.md's marked section.
 """
 
 from __future__ import annotations
@@ -37,6 +38,9 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "performance.md"
+BEGIN = "<!-- scripts/bench_training.py --write: begin (generated; do not edit) -->"
+END = "<!-- scripts/bench_training.py --write: end -->"
 
 
 class ZeroCostVecEnv(VecEnv):
@@ -232,14 +236,31 @@ def split_run(algo: str, scenario: str, steps: int, folder: Path) -> tuple[Split
     return split, time.perf_counter() - t0
 
 
-def _print_split(split: Split, wall: float, updates: int) -> None:
+def split_lines(split: Split, wall: float, updates: int) -> list[str]:
+    """The split as text: seconds and share of each bucket, and the cost per update."""
     learn = split.seconds.pop("learn", 0.0)  # exclusive: learn's own loop
     total = learn + sum(split.seconds.values())
     parts = {**split.seconds, "rest of learn": learn, "set-up": wall - total}
-    print("    " + ", ".join(f"{k} {v:.1f} s ({v / wall:.0%})" for k, v in parts.items()))
+    lines = ["    " + ", ".join(f"{k} {v:.1f} s ({v / wall:.0%})" for k, v in parts.items())]
     if updates:
         grad = split.seconds.get("gradient steps", 0.0)
-        print(f"    gradient steps: {updates} updates, {1e3 * grad / updates:.2f} ms per update")
+        lines.append(
+            f"    gradient steps: {updates} updates, {1e3 * grad / updates:.2f} ms per update"
+        )
+    return lines
+
+
+def write_doc(lines: list[str], command: str) -> None:
+    """Replace docs/performance.md's marked section with ``lines`` (in a code block)."""
+    text = DOC.read_text(encoding="utf-8")
+    if text.count(BEGIN) != 1 or text.count(END) != 1:
+        raise SystemExit(f"{DOC}: expected one marked section ({BEGIN!r} ... {END!r})")
+    head, rest = text.split(BEGIN)
+    _, tail = rest.split(END)
+    load = os.getloadavg()[0]
+    block = [BEGIN, "", f"`{command}` ({os.cpu_count()} CPUs, load {load:.2f} at the end):", ""]
+    block += ["```", *lines, "```", "", END]
+    DOC.write_text(head + "\n".join(block) + tail, encoding="utf-8")
 
 
 def _updates(algo: str, folder: Path) -> int:
@@ -263,26 +284,38 @@ def main() -> None:
     p.add_argument("--steps-off", type=int, default=100_000, help="env steps of off-policy runs")
     p.add_argument("--scenario", default="gust")
     p.add_argument("--no-split", action="store_true", help="skip the in-process split run")
+    p.add_argument("--write", action="store_true", help="write docs/performance.md's section")
     a = p.parse_args()
     torch.set_num_threads(1)
     from agents.registry import algo_spec
 
-    print(f"{'algo':5s} {'n_envs':>6s} {'steps':>8s} {'train [1/s]':>12s} "
-          f"{'learner [1/s]':>14s} {'ratio':>6s}")  # fmt: skip
+    lines = [f"{'algo':5s} {'n_envs':>6s} {'steps':>8s} {'train [1/s]':>12s} "
+             f"{'learner [1/s]':>14s} {'ratio':>6s}"]  # fmt: skip
+    print(lines[0])
     with threadpool_limits(1), tempfile.TemporaryDirectory() as tmp:
         for algo in a.algos.split(","):
-            steps = a.steps if algo_spec(algo).on_policy else a.steps_off
-            wall = end_to_end(algo, a.scenario, steps, Path(tmp) / f"{algo}-e2e")
-            learner, n_envs = learner_only(algo, steps)
-            rate = steps / wall
-            print(f"{algo:5s} {n_envs:6d} {steps:8d} {rate:12.0f} {learner:14.0f} "
-                  f"{rate / learner:6.2f}", flush=True)  # fmt: skip
-            if not a.no_split:
-                folder = Path(tmp) / f"{algo}-split"
-                split, s_wall = split_run(algo, a.scenario, steps, folder)
-                print(f"    in-process train(): {s_wall:.1f} s; the process: {wall:.1f} s "
-                      f"(imports and start-up {wall - s_wall:.1f} s)")  # fmt: skip
-                _print_split(split, s_wall, _updates(algo, folder))
+            new = measure(algo, a, Path(tmp), algo_spec(algo).on_policy)
+            print("\n".join(new), flush=True)
+            lines += new
+    if a.write:
+        write_doc(lines, "python scripts/bench_training.py " + " ".join(sys.argv[1:]))
+
+
+def measure(algo: str, a: argparse.Namespace, tmp: Path, on_policy: bool) -> list[str]:
+    """One algorithm's lines: end to end vs learner only, then the split."""
+    steps = a.steps if on_policy else a.steps_off
+    wall = end_to_end(algo, a.scenario, steps, tmp / f"{algo}-e2e")
+    learner, n_envs = learner_only(algo, steps)
+    rate = steps / wall
+    lines = [f"{algo:5s} {n_envs:6d} {steps:8d} {rate:12.0f} {learner:14.0f} "
+             f"{rate / learner:6.2f}"]  # fmt: skip
+    if not a.no_split:
+        folder = tmp / f"{algo}-split"
+        split, s_wall = split_run(algo, a.scenario, steps, folder)
+        lines.append(f"    in-process train(): {s_wall:.1f} s; the process: {wall:.1f} s "
+                     f"(imports and start-up {wall - s_wall:.1f} s)")  # fmt: skip
+        lines += split_lines(split, s_wall, _updates(algo, folder))
+    return lines
 
 
 if __name__ == "__main__":

@@ -25,12 +25,16 @@ __all__ = [
     "Target",
 ]
 
+#: ``--quick``: the README's main job. PPO is trained (the shipped config, its full budget on
+#: its batched envs) on ``gust`` only, from 2 seeds, one worker each; the other scenarios run
+#: the model-based controllers. About two minutes on 2 cores.
 QUICK = {
     "scenarios": ("gust", "mach-random", "servo", "flutter"),
     "controllers": ("openloop", "lqr", "lqr-fixed", "lqg", "mpc", "clairvoyant", "ppo"),
+    "learned_scenarios": ("gust",),
     "episodes": 4,
-    "timesteps": 1024,  # a few PPO rollouts (2 envs): a smoke run, not a trained policy
-    "n_envs": 2,
+    "timesteps": None,  # the agent config's n_timesteps: a trained policy
+    "n_envs": None,
     "train_seeds": 2,
     "eval_episodes": 1,
     "resamples": 1000,

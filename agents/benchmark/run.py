@@ -306,8 +306,14 @@ def _plan(preset, scenarios, controllers, episodes, train_seeds, timesteps, seed
     if timesteps is None:
         timesteps = preset["timesteps"]
     cfgs = {sc: _scenario_config(sc, env_id) for sc in scenarios}
+    trained_on = preset.get("learned_scenarios") or scenarios  # QUICK: PPO on gust only
     per_sc = {
-        sc: [c for c in names if not registry.get(c).mach_varying_only or _mach_varies(cfgs[sc])]
+        sc: [
+            c
+            for c in names
+            if (not registry.get(c).mach_varying_only or _mach_varies(cfgs[sc]))
+            and (not registry.get(c).learned or sc in trained_on)
+        ]
         for sc in scenarios
     }
     learned = [c for c in names if registry.get(c).learned]
@@ -381,6 +387,7 @@ def _train_tasks(plan: _Plan, runs_root: Path, quick: bool, target) -> list[Trai
         )
         for algo in plan.learned
         for sc in plan.scenarios
+        if algo in plan.per_scenario[sc]
         for ts in plan.train_seeds
     ]
     for t in tasks:
