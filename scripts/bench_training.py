@@ -225,15 +225,28 @@ def patched(split: Split, algo: str):
                 setattr(owner, name, before)
 
 
-def split_run(algo: str, scenario: str, steps: int, folder: Path) -> tuple[Split, float]:
-    """The split of an in-process training run, and its wall time [s] (set-up included)."""
+def split_run(algo: str, scenario: str, steps: int, folder: Path) -> tuple[Split, float, int]:
+    """The split of an in-process training run, its wall time [s] and its gradient updates."""
     from agents.learned.train import train
+    from agents.registry import algo_class
 
     split = Split()
+    models = []
+    train_step = algo_class(algo).train
+
+    def keep(model, *args, **kwargs):
+        models[:] = [model]
+        return train_step(model, *args, **kwargs)
+
     t0 = time.perf_counter()
-    with patched(split, algo):
-        train(**_train_kwargs(algo, scenario, steps, folder))
-    return split, time.perf_counter() - t0
+    algo_class(algo).train = keep
+    try:
+        with patched(split, algo):
+            train(**_train_kwargs(algo, scenario, steps, folder))
+    finally:
+        algo_class(algo).train = train_step
+    updates = int(getattr(models[0], "_n_updates", 0)) if models else 0
+    return split, time.perf_counter() - t0, updates
 
 
 def split_lines(split: Split, wall: float, updates: int) -> list[str]:
@@ -261,16 +274,6 @@ def write_doc(lines: list[str], command: str) -> None:
     block = [BEGIN, "", f"`{command}` ({os.cpu_count()} CPUs, load {load:.2f} at the end):", ""]
     block += ["```", *lines, "```", "", END]
     DOC.write_text(head + "\n".join(block) + tail, encoding="utf-8")
-
-
-def _updates(algo: str, folder: Path) -> int:
-    """Gradient updates of a finished run (SB3's ``_n_updates`` in its model.zip)."""
-    import json
-    import zipfile
-
-    with zipfile.ZipFile(folder / "model.zip") as z:
-        data = json.loads(z.read("data"))
-    return int(data.get("_n_updates", 0))
 
 
 def main() -> None:
@@ -311,10 +314,10 @@ def measure(algo: str, a: argparse.Namespace, tmp: Path, on_policy: bool) -> lis
              f"{rate / learner:6.2f}"]  # fmt: skip
     if not a.no_split:
         folder = tmp / f"{algo}-split"
-        split, s_wall = split_run(algo, a.scenario, steps, folder)
+        split, s_wall, updates = split_run(algo, a.scenario, steps, folder)
         lines.append(f"    in-process train(): {s_wall:.1f} s; the process: {wall:.1f} s "
                      f"(imports and start-up {wall - s_wall:.1f} s)")  # fmt: skip
-        lines += split_lines(split, s_wall, _updates(algo, folder))
+        lines += split_lines(split, s_wall, updates)
     return lines
 
 

@@ -83,12 +83,30 @@ def test_agent_configs_are_valid_rl_zoo3_blocks(algo):
             "wing_env/GustAlleviation-v2",
         ]
     )
-    assert data["wing_env/GustAlleviation-v1"] == data[ENV_ID]  # v2 starts as v1's tuned values
+    # v1's block is the one results/standard/ was trained with (its recorded config hash)
+    _assert_v1_block_is_the_committed_runs(algo)
     block = data[ENV_ID]
     allowed = set(inspect.signature(algo_class(algo).__init__).parameters) - {"self", "env"}
     unknown = set(block) - _ZOO_KEYS - allowed
     assert not unknown, f"{algo}.yaml: keys neither rl-zoo3's nor {algo}'s: {sorted(unknown)}"
     assert isinstance(block["policy_kwargs"], str)  # rl-zoo3 evaluates the "dict(...)" string
+
+
+def _assert_v1_block_is_the_committed_runs(algo: str) -> None:
+    import json
+    from pathlib import Path
+
+    from agents.benchmark.provenance import config_hash
+    from agents.learned.hyperparams import load_hyperparameters
+
+    results = Path(__file__).resolve().parents[3] / "results" / "standard" / "results.json"
+    if not results.is_file():
+        return
+    meta = json.loads(results.read_text())["metadata"]
+    if meta["env_id"] != "wing_env/GustAlleviation-v1":
+        return
+    hp = load_hyperparameters(algo, env_id="wing_env/GustAlleviation-v1")
+    assert config_hash(hp) == meta["config_sha256"]["agents"][algo]
 
 
 @pytest.mark.slow
