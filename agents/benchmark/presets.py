@@ -3,7 +3,8 @@
 A preset names the scenarios, the controllers, the episodes per scenario, the training budget
 and seeds of the learned controllers and the bootstrap resamples (``wing-env benchmark``:
 :data:`FULL`; ``--quick``: :data:`QUICK`; ``--name standard``: :data:`STANDARD`, the published
-``results/standard/``). The targets of the learned controllers (:data:`TARGETS`) are judged on
+``results/standard/`` on v2; ``--name standard-v1``: :data:`STANDARD_V1`, the earlier v1 run in
+``results/standard-v1/``). The targets of the learned controllers (:data:`TARGETS`) are judged on
 the IQM efficacy's 95 % CI by :func:`agents.benchmark.summary.rl_targets`.
 """
 
@@ -21,6 +22,7 @@ __all__ = [
     "QUICK",
     "REFERENCES",
     "STANDARD",
+    "STANDARD_V1",
     "TARGETS",
     "Target",
 ]
@@ -60,11 +62,11 @@ FULL = {
     "eval_episodes": 5,
     "resamples": 2000,
 }
-#: ``wing-env benchmark --name standard``: the published benchmark (``results/standard/``).
-#: Every learned controller is trained from 5 seeds with the tuned configs/agents/*.yaml
-#: (their n_timesteps and n_envs); the whole run fits 60 minutes on 2 cores (docs/benchmark.md).
-STANDARD = {
-    "env_id": ENV_ID_V1,  # pinned: results/standard/ is a v1 run and reproduces unchanged
+#: ``wing-env benchmark --name standard-v1``: the v1 benchmark (``results/standard-v1/``), kept
+#: so it reproduces. Every learned controller trained from 5 seeds with the v1 blocks of
+#: configs/agents/*.yaml (their n_timesteps and n_envs); 60 minutes on 2 cores.
+STANDARD_V1 = {
+    "env_id": ENV_ID_V1,  # pinned: results/standard-v1/ is a v1 run and reproduces unchanged
     "scenarios": ("gust", "mach-random", "servo", "flutter", "saturated"),
     "controllers": (*_CLASSICAL, "ppo", "sac", "td3"),
     "episodes": 30,
@@ -75,8 +77,31 @@ STANDARD = {
     "resamples": 2000,
     "workers": None,  # one process per core
 }
+#: ``wing-env benchmark --name standard``: the published benchmark on the v2 flight scenarios
+#: (``results/standard/``, issue 21). Batched training (configs/agents/*.yaml, v2 blocks) to a
+#: plateau: each run stops at the first callback evaluation (20 per cap, 10 episodes each) where
+#: the last quarter of its training improved the best evaluation return by less than 2 % of
+#: the open-loop -> LQR gap, no earlier than a quarter of its cap; the cap is twice the
+#: config's n_timesteps (a run not plateaued at its budget trains on; one that plateaus
+#: earlier stops). How each run ended is in results.json. PPO from 10 training seeds, the
+#: others from 5.
+STANDARD = {
+    "scenarios": ("gust", "mach-random", "servo", "flutter", "saturated"),
+    "controllers": (*_CLASSICAL, "ppo", "sac", "td3"),
+    "episodes": 30,
+    "timesteps": None,  # each agent config's n_timesteps, times cap_factor: the cap
+    "cap_factor": 2,
+    "n_envs": None,
+    "train_seeds": 5,
+    "train_seeds_per_algo": {"ppo": 10},
+    "eval_episodes": 10,
+    "evaluations": 20,
+    "plateau_fraction": 0.02,
+    "resamples": 2000,
+    "workers": None,  # one process per core
+}
 #: Presets selected by ``--name`` (otherwise :data:`FULL`; ``--quick``: :data:`QUICK`).
-PRESETS = {"standard": STANDARD}
+PRESETS = {"standard": STANDARD, "standard-v1": STANDARD_V1}
 MIN_CLAIM_EPISODES = 10  # fewer episodes: the bootstrap CI is not trusted to carry a claim
 #: Paired differences and P(improvement) are against these (lqr-fixed only where it runs).
 REFERENCES = ("lqr", "lqg", "lqr-fixed", "mpc")

@@ -231,7 +231,7 @@ def _episode_cache(path: Path, plan: _Plan) -> Iterator[Path]:
         _cache_name(sc, c, ts)
         for sc in plan.scenarios
         for c in plan.per_scenario[sc]
-        for ts in (plan.train_seeds if registry.get(c).learned else [None])
+        for ts in plan.seeds_of(c)
     ]
     created = not os.path.lexists(path)
     cache = prepare_owned_folder(path, names, "episode-cache", "episode cache")
@@ -275,6 +275,13 @@ class _Plan:
     train_seeds: list[int]
     configs: dict[str, Any]
     env_id: str
+    seeds_per_algo: dict[str, int]  # training seeds of each learned controller (a prefix)
+
+    def seeds_of(self, controller: str) -> list[int | None]:
+        """The training seeds of a controller's runs ([None]: a model-based controller)."""
+        if not registry.get(controller).learned:
+            return [None]
+        return self.train_seeds[: self.seeds_per_algo.get(controller, len(self.train_seeds))]
 
 
 def _plan(preset, scenarios, controllers, episodes, train_seeds, timesteps, seed) -> _Plan:
@@ -297,6 +304,8 @@ def _plan(preset, scenarios, controllers, episodes, train_seeds, timesteps, seed
     names = list(dict.fromkeys(["openloop", *ctrl, "clairvoyant"]))
     episodes = int(preset["episodes"] if episodes is None else episodes)
     n_train = int(preset["train_seeds"] if train_seeds is None else train_seeds)
+    # the standard run: more seeds for PPO (a run costs a minute); --train-seeds sets them all
+    per_algo = dict(preset.get("train_seeds_per_algo", {})) if train_seeds is None else {}
     if episodes < 1:
         raise ConfigError(f"episodes = {episodes}: must be >= 1")
     if n_train < 1:
@@ -322,7 +331,9 @@ def _plan(preset, scenarios, controllers, episodes, train_seeds, timesteps, seed
         for hp in hps.values():
             hp["n_envs"] = preset["n_envs"]
     ep_seeds = [seeds.EPISODE_SEEDS.start + seed + i for i in range(episodes)]
-    tr_seeds = [seeds.TRAIN_SEED_STRIDE * j + seed for j in range(n_train)]
+    per_algo = {a: int(per_algo.get(a, n_train)) for a in learned}
+    n_most = max([n_train, *per_algo.values()])
+    tr_seeds = [seeds.TRAIN_SEED_STRIDE * j + seed for j in range(n_most)]
     _check_seeds(learned, hps, ep_seeds, tr_seeds)
     return _Plan(
         preset,
@@ -339,6 +350,7 @@ def _plan(preset, scenarios, controllers, episodes, train_seeds, timesteps, seed
         tr_seeds,
         cfgs,
         env_id,
+        per_algo,
     )
 
 
@@ -368,8 +380,10 @@ def _train_tasks(plan: _Plan, runs_root: Path, quick: bool, target) -> list[Trai
     from wing_env.report.io import check_no_clash, prepare_output_folder
 
     preset, hps = plan.preset, plan.hps
+    # to a plateau: the cap is cap_factor x the config's budget (the run may stop earlier)
+    factor = int(preset.get("cap_factor", 1)) if plan.timesteps is None else 1
     budget = {
-        a: int(hps[a]["n_timesteps"] if plan.timesteps is None else plan.timesteps)
+        a: int(hps[a]["n_timesteps"] * factor if plan.timesteps is None else plan.timesteps)
         for a in plan.learned
     }
     tasks = [
@@ -388,7 +402,7 @@ def _train_tasks(plan: _Plan, runs_root: Path, quick: bool, target) -> list[Trai
         for algo in plan.learned
         for sc in plan.scenarios
         if algo in plan.per_scenario[sc]
-        for ts in plan.train_seeds
+        for ts in plan.seeds_of(algo)
     ]
     for t in tasks:
         prepare_run_folder(t.out, option="runs folder")
@@ -453,7 +467,7 @@ def _evaluate(executor, plan: _Plan, runs, cache_dir: Path) -> list[dict[str, An
         chunk(sc, c, ts, keep=j == 0)
         for sc in plan.scenarios
         for c in plan.per_scenario[sc]
-        for j, ts in enumerate(plan.train_seeds if registry.get(c).learned else [None])
+        for j, ts in enumerate(plan.seeds_of(c))
     ]
     log.info("evaluating %d episodes", len(chunks) * len(ep_seeds))
     parts = executor.map(
@@ -531,6 +545,12 @@ def _metadata(plan: _Plan, train_tasks, complete, restarted, wing, scen_json) ->
         "seeds": {
             "episodes": plan.episode_seeds,
             "training": plan.train_seeds,
+            # only where the algorithms differ: earlier results keep their records
+            **(
+                {"training_per_algo": plan.seeds_per_algo}
+                if len(set(plan.seeds_per_algo.values())) > 1
+                else {}
+            ),
             "evaluation_callback": seeds.EVAL_SEED,
         },
         "training_runs": [

@@ -36,12 +36,13 @@ def test_env_id_is_registered_and_used():
         make_env("gust", "nope")
 
 
-def test_standard_preset_is_pinned_to_v1():
+def test_the_v1_standard_preset_is_pinned_to_v1():
     import wing_env
     from agents.benchmark.presets import FULL, PRESETS, QUICK
 
-    assert PRESETS["standard"]["env_id"] == wing_env.ENV_ID_V1
-    assert "env_id" not in FULL and "env_id" not in QUICK  # the default id, v2
+    assert PRESETS["standard-v1"]["env_id"] == wing_env.ENV_ID_V1
+    # the default id, v2
+    assert all("env_id" not in p for p in (FULL, QUICK, PRESETS["standard"]))
 
 
 def test_names_and_env_id_are_written_once():
