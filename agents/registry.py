@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from wing_env import ENV_ID
@@ -109,6 +109,10 @@ class AlgoSpec:
         log std; else 1).
     log_std_parameters : bool
         The policy holds a state-independent log std per action (PPO's ``log_std``).
+    residual : str or None
+        The model-based controller whose command the policy corrects (``lqg``: a residual
+        controller, trained and evaluated through :mod:`agents.learned.residual`); None: the
+        policy's action is the action.
     """
 
     name: str
@@ -124,6 +128,7 @@ class AlgoSpec:
     default_net_arch: tuple[int, ...] = (64, 64)
     action_heads: int = 1
     log_std_parameters: bool = False
+    residual: str | None = None
 
 
 _HP = "agents.learned.hyperparams"
@@ -177,6 +182,23 @@ ALGO_SPECS: dict[str, AlgoSpec] = {
     )
 }
 
+
+def _residual(base: AlgoSpec, hyperparameters: str, on: str = "lqg") -> AlgoSpec:
+    """The residual controller ``<algo>+<on>``: ``base``'s learner correcting ``on``'s command.
+
+    The SB3 class, networks, files and output rule are ``base``'s; only the name, the
+    hyperparameter block (``base``'s keys plus ``residual_scale``) and :attr:`AlgoSpec.residual`
+    differ. ``sac+lqg`` / ``td3+lqg`` are one more line each (and their block and config file).
+    """
+    return replace(base, name=f"{base.name}+{on}", hyperparameters=hyperparameters, residual=on)
+
+
+ALGO_SPECS.update(
+    {s.name: s for s in (_residual(ALGO_SPECS["ppo"], f"{_HP}:PPOResidualHyperparameters"),)}
+)
+
+_RESIDUAL_LOAD = "agents.learned.residual:load_residual"
+
 _SPECS = (
     ControllerSpec("openloop", "model-based", "agents.base:open_loop", "zero action"),
     ControllerSpec(
@@ -214,7 +236,19 @@ _SPECS = (
         "optimal actions knowing the whole episode (the bound)",
         eval_cost=5.0,
     ),
-    *(ControllerSpec(a, "learned", _LOAD, f"SB3 {a.upper()}") for a in ALGO_SPECS),
+    *(
+        ControllerSpec(a.name, "learned", _LOAD, f"SB3 {a.name.upper()}")
+        if a.residual is None
+        else ControllerSpec(
+            a.name,
+            "learned",
+            _RESIDUAL_LOAD,
+            f"SB3 {a.name.split('+')[0].upper()} correction added to the {a.residual.upper()} "
+            "command",
+            eval_cost=1.2,
+        )
+        for a in ALGO_SPECS.values()
+    ),
 )
 CONTROLLERS: dict[str, ControllerSpec] = {s.name: s for s in _SPECS}
 LEARNED = tuple(s.name for s in _SPECS if s.learned)

@@ -111,7 +111,7 @@ PHYSICS_KERNELS = {
 NOT_YET_SPLIT: dict[str, str] = {}
 
 #: The learning algorithms' names (rule 6: compared against only in the registry).
-ALGORITHM_NAMES = ("ppo", "sac", "td3")
+ALGORITHM_NAMES = ("ppo", "sac", "td3", "ppo+lqg")
 
 #: Rule 6, the JSON reader: the modules allowed to parse file contents with json, and why.
 JSON_PARSERS = {

@@ -16,7 +16,16 @@ import control
 import numpy as np
 from scipy import linalg
 
-__all__ = ["LQG", "LQR", "LQRFixed", "PlantCache", "lqr_gain"]
+__all__ = [
+    "LQG",
+    "LQR",
+    "LQRFixed",
+    "PlantCache",
+    "lqg_design",
+    "lqr_gain",
+    "table_design",
+    "turbulence_sigma",
+]
 
 
 def lqr_gain(
@@ -36,6 +45,90 @@ def lqr_gain(
     Qs = 0.5 * (Q + Q.T)
     K, S, _ = control.dlqr(Phi, Gamma, Qs, R, N)
     return np.asarray(K), np.asarray(S)
+
+
+def turbulence_sigma(scenario: Any, plant: Any) -> float:
+    """The turbulence filter's white-noise std sigma_w the LQG noise model assumes (0: none)."""
+    if plant.turbulence is None:
+        return 0.0
+    return float(getattr(scenario.events.turbulence, "sigma", (1.0, 1.0))[1])
+
+
+def lqg_design(
+    plant: Any,
+    cost: tuple[np.ndarray, np.ndarray, np.ndarray],
+    om: dict[str, np.ndarray],
+    sigma_t: float,
+    *,
+    gust_std: float = 1.0,
+    blast_std: float | None = None,
+    sensor_floor: float = 1e-3,
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """LQR gain and steady-state Kalman gain of one plant (the noise model of :class:`LQG`).
+
+    Parameters
+    ----------
+    plant : EnvPlant
+        The augmented discrete plant.
+    cost : (Q, R, N)
+        The reward's quadratic form (``cost_matrices()``).
+    om : dict
+        The observation model (``observation_model()``).
+    sigma_t : float
+        Turbulence white-noise std (:func:`turbulence_sigma`).
+    gust_std, blast_std, sensor_floor
+        As :class:`LQG`.
+
+    Returns
+    -------
+    K : ndarray (1, n)
+        u = -K x_hat.
+    M : ndarray (n, n_obs)
+        Current-estimate Kalman gain.
+    om : dict
+        ``om`` itself.
+    """
+    Q, R, N = cost
+    K, _ = lqr_gain(plant.Phi, plant.Gamma_u, Q, R, N)
+    H = om["H"]
+    blast = blast_std
+    if blast is None:
+        blast = 0.01 * plant.base.scaling.blast_force_per_span(1e-3)
+    W = np.diag([gust_std**2, blast**2, blast**2, sigma_t**2])
+    keep = np.flatnonzero(np.any(plant.Gamma_d != 0, axis=0) & (np.diag(W) > 0))
+    G = plant.Gamma_d[:, keep]
+    Wk = W[np.ix_(keep, keep)]
+    V = np.diag(np.maximum(om["noise_std"], sensor_floor) ** 2)
+    _, P, _ = control.dlqe(plant.Phi, G, H, Wk, V)
+    P = np.asarray(P)
+    S = H @ P @ H.T + V
+    M = linalg.solve(S, H @ P, assume_a="pos").T
+    return K, M, om
+
+
+def table_design(
+    table: Any,
+    scenario: Any,
+    *,
+    gust_std: float = 1.0,
+    blast_std: float | None = None,
+    sensor_floor: float = 1e-3,
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """:func:`lqg_design` of one step table (a grid point of ``env.batch_spec().tables``).
+
+    The numbers :class:`LQG` designs for an episode at that grid point (the batched
+    estimator :class:`agents.control.lqg_batch.BatchLQG` builds its gains with it).
+    """
+    cost = (table.Q.copy(), table.R.copy(), table.N.copy())
+    return lqg_design(
+        table.plant,
+        cost,
+        table.observation_model(),
+        turbulence_sigma(scenario, table.plant),
+        gust_std=gust_std,
+        blast_std=blast_std,
+        sensor_floor=sensor_floor,
+    )
 
 
 class PlantCache:
@@ -134,26 +227,15 @@ class LQG:
 
     def _build(self, plant):
         env = self._plants.env
-        Q, R, N = env.cost_matrices()
-        K, _ = lqr_gain(plant.Phi, plant.Gamma_u, Q, R, N)
-        om = env.observation_model()
-        H = om["H"]
-        blast = self.blast_std
-        if blast is None:
-            blast = 0.01 * plant.base.scaling.blast_force_per_span(1e-3)
-        sigma_t = 0.0
-        if plant.turbulence is not None:
-            sigma_t = float(getattr(env.scenario.events.turbulence, "sigma", (1.0, 1.0))[1])
-        W = np.diag([self.gust_std**2, blast**2, blast**2, sigma_t**2])
-        keep = np.flatnonzero(np.any(plant.Gamma_d != 0, axis=0) & (np.diag(W) > 0))
-        G = plant.Gamma_d[:, keep]
-        Wk = W[np.ix_(keep, keep)]
-        V = np.diag(np.maximum(om["noise_std"], self.sensor_floor) ** 2)
-        _, P, _ = control.dlqe(plant.Phi, G, H, Wk, V)
-        P = np.asarray(P)
-        S = H @ P @ H.T + V
-        M = linalg.solve(S, H @ P, assume_a="pos").T
-        return K, M, om
+        return lqg_design(
+            plant,
+            env.cost_matrices(),
+            env.observation_model(),
+            turbulence_sigma(env.scenario, plant),
+            gust_std=self.gust_std,
+            blast_std=self.blast_std,
+            sensor_floor=self.sensor_floor,
+        )
 
     def reset(self, seed: int | None = None, info: dict[str, Any] | None = None) -> None:
         """Zero estimate at rest (the env starts the wing at rest)."""
@@ -168,15 +250,32 @@ class LQG:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Update the estimate with the observation, then a = sat(-K x_hat)."""
+        a = self.command(obs)
+        self.commit(a)
+        return np.array([a], dtype=np.float32)
+
+    def command(self, obs: np.ndarray) -> float:
+        """Measurement update with ``obs``; the LQG command sat(-K x_k|k) (not yet applied).
+
+        :meth:`act` is ``command`` then :meth:`commit` of that command; a residual controller
+        (:mod:`agents.learned.residual`) commits the action it actually sends instead.
+        """
         om = self._om
         y = np.asarray(obs, dtype=float)
         innov = y - om["H"] @ self._xp - om["D_u"] * self._a - om["bias"]
-        xf = self._xp + self.M @ innov
-        a = float(-(self.K @ xf)[0])
-        a = min(1.0, max(-1.0, a))
-        self._xp = self._plant.Phi @ xf + self._plant.Gamma_u[:, 0] * a
+        self._xf = self._xp + self.M @ innov
+        a = float(-(self.K @ self._xf)[0])
+        return min(1.0, max(-1.0, a))
+
+    def commit(self, a: float) -> None:
+        """Time update with the action sent this step: x_k+1|k = Phi x_k|k + Gamma_u a."""
+        self._xp = self._plant.Phi @ self._xf + self._plant.Gamma_u[:, 0] * a
         self._a = a
-        return np.array([a], dtype=np.float32)
+
+    @property
+    def last_action(self) -> float:
+        """The action committed at the previous step (0 at an episode start)."""
+        return self._a
 
 
 class LQRFixed(LQR):

@@ -152,10 +152,12 @@ def export_policy(
     env_id = recorded_env_id(settings)  # the env id the run trained on
     pol, obs_sig, act_box, scenario_name = _load_run(run, algo, scenario, trust_pickle, env_id)
     linears, activation = _actor_layers(pol.model, algo, where)
-    if linears[0].in_features != pol.frame_stack * obs_sig["shape"][0]:  # pragma: no cover
+    residual = _residual_block(run, algo)
+    n_in = obs_sig["shape"][0] + (len(residual["inputs"]) if residual else 0)
+    if linears[0].in_features != pol.frame_stack * n_in:  # pragma: no cover
         raise ArtefactError(
             f"{where}: the actor takes {linears[0].in_features} inputs, not frame_stack "
-            f"{pol.frame_stack} x {obs_sig['shape'][0]} observations"
+            f"{pol.frame_stack} x {n_in} observations"
         )
     npz = _weights_npz(linears)
     training = {"num_timesteps": int(pol.model.num_timesteps)}
@@ -176,6 +178,7 @@ def export_policy(
         "output": algo_spec(algo).output,
         "normalize": _normalize_block(pol.filter),
         **({"frame_stack": pol.frame_stack} if pol.frame_stack > 1 else {}),
+        **({"residual": residual} if residual else {}),
         "training": training,
         "policy_sha256": sha256_hex(npz),
     }
@@ -202,14 +205,39 @@ def _policy_target(dest_folder: str | Path):
     return target
 
 
+def _residual_block(run: Path, algo: str) -> dict[str, Any] | None:
+    """``policy.json``'s ``residual``: the corrected controller, scale and appended inputs.
+
+    None for a policy whose action is the action (:attr:`agents.registry.AlgoSpec.residual`).
+    """
+    on = algo_spec(algo).residual
+    if on is None:
+        return None
+    from agents.learned.hyperparams import RESIDUAL_INPUTS
+    from agents.learned.load import residual_scale
+
+    return {"controller": on, "scale": residual_scale(run), "inputs": list(RESIDUAL_INPUTS)}
+
+
 def _load_run(run: Path, algo: str, scenario: str, trust_pickle: bool, env_id: str):
-    """The run's SB3 policy on its scenario's env: (policy, observation, action, scenario name)."""
+    """The run's SB3 policy on its scenario's env: (policy, observation, action, scenario name).
+
+    The observation is the env's; a residual controller's network sees it augmented
+    (:func:`agents.learned.residual.residual_space`).
+    """
     from agents.envs import make_env
     from agents.learned.policy import SB3Policy
 
     env = make_env(scenario, env_id)
+    extra = {}
+    if algo_spec(algo).residual is not None:
+        from agents.learned.residual import residual_space
+
+        extra["observation_space"] = residual_space(env.observation_space)
     try:
-        pol = SB3Policy(run, algo=algo, env=env, trust_pickle=trust_pickle, scenario=scenario)
+        pol = SB3Policy(
+            run, algo=algo, env=env, trust_pickle=trust_pickle, scenario=scenario, **extra
+        )
         return (
             pol,
             observation_signature(env),

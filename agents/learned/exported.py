@@ -26,7 +26,10 @@ manifest :data:`wing_env.report.io.MARKER`) with two files:
     (hidden layers: one of :data:`ACTIVATIONS`), ``output`` (``clip`` or ``tanh``),
     ``normalize`` (null, or VecNormalize's observation ``mean``, ``var``, ``clip_obs``,
     ``epsilon``); ``frame_stack`` (K, only when K > 1: absent means 1, so files of policies
-    without a history are unchanged); ``training`` (``settings_sha256``, ``seed``,
+    without a history are unchanged); ``residual`` (only for a residual controller such as
+    ``ppo+lqg``, :mod:`agents.learned.residual`: ``controller`` ``"lqg"``, ``scale`` and
+    ``inputs``, the entries appended to the observation before step 1, whose ``normalize``
+    statistics then cover them too); ``training`` (``settings_sha256``, ``seed``,
     ``timesteps`` from ``run.json`` where present, and the model's ``num_timesteps``);
     ``policy_sha256`` (SHA-256 of ``policy.npz``).
 
@@ -69,7 +72,7 @@ from typing import Any
 import numpy as np
 
 from agents.learned.frames import STATS_MAX, ObservationFilter, check_norm_constants
-from agents.learned.hyperparams import MAX_FRAME_STACK, MAX_NETWORK_PARAMETERS
+from agents.learned.hyperparams import MAX_FRAME_STACK, MAX_NETWORK_PARAMETERS, RESIDUAL_INPUTS
 from agents.learned.signature import box_of, check_observation, check_scenario, scenario_of
 from agents.registry import ALGOS, algo_spec
 from wing_env import ENV_IDS
@@ -210,6 +213,8 @@ def _read_meta(path: Path) -> dict[str, Any]:
         raise ArtefactError(
             f"{where}: output = {_short(data.get('output'))}: {algo} needs {output!r}"
         )
+    n_obs += _residual_inputs(data, algo, where)  # the network's input: observation + these
+    data["_n_in"] = n_obs
     norm = data.get("normalize")
     if norm is not None:
         if not isinstance(norm, dict):
@@ -238,6 +243,31 @@ def _read_meta(path: Path) -> dict[str, Any]:
             f"(about as many multiply-adds per step); allowed at most {MAX_NETWORK_PARAMETERS:,}"
         )
     return data
+
+
+def _residual_inputs(data: dict[str, Any], algo: str, where: str) -> int:
+    """Inputs a residual controller's network takes beyond the observation (0: none).
+
+    ``residual`` (``{"controller", "scale", "inputs"}``, :mod:`agents.learned.residual`) is
+    required exactly for the algorithms of :attr:`agents.registry.AlgoSpec.residual`.
+    """
+    on = algo_spec(algo).residual
+    block = data.get("residual")
+    if on is None:
+        if block is not None:
+            raise ArtefactError(f"{where}: residual: {algo} is not a residual controller")
+        return 0
+    if not isinstance(block, dict) or block.get("controller") != on:
+        raise ArtefactError(f"{where}: residual: {algo} needs {{'controller': {on!r}, ...}}")
+    scale = block.get("scale")
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0 < scale <= 2:
+        raise ArtefactError(f"{where}: residual.scale = {_short(scale)}: allowed (0, 2]")
+    if block.get("inputs") != list(RESIDUAL_INPUTS):
+        raise ArtefactError(
+            f"{where}: residual.inputs = {_short(block.get('inputs'))}: allowed "
+            f"{list(RESIDUAL_INPUTS)}"
+        )
+    return len(RESIDUAL_INPUTS)
 
 
 def _read_arrays(path: Path, meta: dict[str, Any]) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -300,6 +330,9 @@ class ExportedPolicy:
         Run on another scenario when the observation spaces match exactly.
     trust_pickle : bool
         Accepted for the registry's uniform call; nothing here is ever unpickled.
+    observation_space : gymnasium.spaces.Box, optional
+        The network's input when it is not the env's observation (a residual controller's:
+        :func:`agents.learned.residual.residual_space`); its shape must be the policy's input.
 
     Notes
     -----
@@ -318,6 +351,7 @@ class ExportedPolicy:
         scenario: str | None = None,
         allow_other_scenario: bool = False,
         trust_pickle: bool = False,
+        observation_space: Any = None,
     ) -> None:
         folder = Path(folder)
         meta = _read_meta(folder / "policy.json")
@@ -342,7 +376,12 @@ class ExportedPolicy:
         self._low = np.asarray(meta["action"]["low"], dtype=np.float32)
         self._high = np.asarray(meta["action"]["high"], dtype=np.float32)
         norm = meta["normalize"]
-        self._shape = tuple(meta["observation"]["shape"])
+        self._shape = (int(meta["_n_in"]),)  # the observation (+ a residual's inputs)
+        if observation_space is not None and tuple(observation_space.shape) != self._shape:
+            raise ArtefactError(
+                f"{where}: takes inputs of shape {self._shape}, not "
+                f"{tuple(observation_space.shape)}"
+            )
         self.frame_stack = int(meta["_frame_stack"])
         self.filter = ObservationFilter(
             self._shape[0],

@@ -44,7 +44,10 @@ __all__ = [
     "MAX_FRAME_STACK",
     "MAX_NETWORK_PARAMETERS",
     "PPOHyperparameters",
+    "PPOResidualHyperparameters",
     "PolicyKwargs",
+    "RESIDUAL_INPUTS",
+    "RESIDUAL_SCALE",
     "SACHyperparameters",
     "TD3Hyperparameters",
     "check_network_size",
@@ -53,6 +56,14 @@ __all__ = [
     "parse_policy_kwargs",
 ]
 
+
+#: Default ``residual_scale`` of a residual controller (``ppo+lqg``): the policy's output in
+#: [-1, 1] times it is added to the LQG command (1: the correction spans the whole action range).
+RESIDUAL_SCALE = 1.0
+
+#: What a residual controller appends to the env's observation, in order (each in [-1, 1]): the
+#: LQG command of this step and the action sent at the previous step (0 at an episode start).
+RESIDUAL_INPUTS = ("lqg_command", "last_action")
 
 #: Most observations ``frame_stack`` may stack [frames].
 MAX_FRAME_STACK = 16
@@ -251,6 +262,17 @@ class PPOHyperparameters(_Common):
     vf_coef: float = Field(0.5, ge=0.0, le=10.0, description="value loss coefficient [-]")
     max_grad_norm: float = Field(0.5, gt=0.0, le=1e6, description="gradient clip norm [-]")
     target_kl: float | None = Field(None, gt=0.0, le=10.0, description="early-stop KL [-]")
+
+
+class PPOResidualHyperparameters(PPOHyperparameters):
+    """``ppo+lqg``'s block: PPO's keys plus the residual's (:mod:`agents.learned.residual`)."""
+
+    residual_scale: float = Field(
+        RESIDUAL_SCALE,
+        gt=0.0,
+        le=2.0,
+        description="action = clip(u_lqg + residual_scale * a_policy, -1, 1) [-]",
+    )
 
 
 class _OffPolicy(_Common):

@@ -15,7 +15,7 @@ from typing import Any
 from agents.learned.exported import is_exported_policy
 from wing_env.report.io import ArtefactError, read_json
 
-__all__ = ["load_policy", "training_seed"]
+__all__ = ["load_policy", "residual_scale", "training_seed"]
 
 
 def load_policy(
@@ -26,6 +26,7 @@ def load_policy(
     trust_pickle: bool = False,
     scenario: str | None = None,
     allow_other_scenario: bool = False,
+    observation_space: Any = None,
 ):
     """The controller of a trained model folder (exported policy or training run).
 
@@ -36,9 +37,10 @@ def load_policy(
         (``model.zip``, ``vecnormalize.json``, ``run.json``) or a ``model.zip`` path.
     algo : {"ppo", "sac", "td3"}
         The algorithm it is evaluated as (a model of another one is refused).
-    env, trust_pickle, scenario, allow_other_scenario
+    env, trust_pickle, scenario, allow_other_scenario, observation_space
         As :class:`agents.learned.policy.SB3Policy` (an exported policy never unpickles).
     """
+    extra = {} if observation_space is None else {"observation_space": observation_space}
     if is_exported_policy(model):
         from agents.learned.exported import ExportedPolicy
 
@@ -54,7 +56,36 @@ def load_policy(
         trust_pickle=trust_pickle,
         scenario=scenario,
         allow_other_scenario=allow_other_scenario,
+        **extra,
     )
+
+
+def residual_scale(model: str | Path) -> float:
+    """The ``residual_scale`` a residual controller's model records (its config's key).
+
+    From ``policy.json``'s ``residual`` block (an exported policy) or ``run.json``'s
+    hyperparameters (a training run; absent: the default
+    :data:`agents.learned.hyperparams.RESIDUAL_SCALE`).
+
+    Raises
+    ------
+    wing_env.report.io.ArtefactError
+        No readable record, or a scale that is not a number in (0, 2].
+    """
+    from agents.learned.hyperparams import RESIDUAL_SCALE
+
+    exported, data = _model_record(model)
+    if not isinstance(data, dict):
+        raise ArtefactError(f"model {model}: its record is not a JSON object")
+    if exported:
+        block = data.get("residual")
+        scale = block.get("scale") if isinstance(block, dict) else None
+    else:
+        hp = data.get("hyperparameters")
+        scale = hp.get("residual_scale", RESIDUAL_SCALE) if isinstance(hp, dict) else None
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0 < scale <= 2:
+        raise ArtefactError(f"model {model}: residual_scale = {scale!r}: allowed (0, 2]")
+    return float(scale)
 
 
 def training_seed(model: str | Path | None) -> int | None:

@@ -65,6 +65,10 @@ class SB3Policy:
     allow_other_scenario : bool
         Run on another scenario when its observation space (shape, bounds, names, mode and
         observation settings) equals the training scenario's exactly.
+    observation_space : gymnasium.spaces.Box, optional
+        What the network's input is made of, when it is not the env's observation (a residual
+        controller's augmented observation: :func:`agents.learned.residual.residual_space`);
+        the scenario checks still compare the env's own observations.
 
     Raises
     ------
@@ -87,6 +91,7 @@ class SB3Policy:
         trust_pickle: bool = False,
         scenario: str | None = None,
         allow_other_scenario: bool = False,
+        observation_space: Any = None,
     ) -> None:
         algo_class(algo)
         run = Path(run)
@@ -115,7 +120,8 @@ class SB3Policy:
         shown = scenario_of(env, scenario)
         where = f"model {model_path}"
         self.frame_stack = run_frame_stack(settings, where)
-        space = stacked_space(env.observation_space, self.frame_stack)
+        obs_space = env.observation_space if observation_space is None else observation_space
+        space = stacked_space(obs_space, self.frame_stack)
         trained_shape = model_obs_shape(data)
         if trained_shape is not None and trained_shape != tuple(space.shape):
             stacked = f" ({self.frame_stack} stacked frames)" if self.frame_stack > 1 else ""
@@ -141,7 +147,7 @@ class SB3Policy:
             trust_pickle=trust_pickle,
             model_file=checked,  # SB3 loads these checked bytes
         )
-        stats = find_stats(model_path, trust_pickle, env.observation_space.shape)
+        stats = find_stats(model_path, trust_pickle, obs_space.shape)
         if stats is None and settings.get("normalize") is True:
             raise ArtefactError(
                 f"{where}: run.json records normalize: true, but the VecNormalize statistics "
@@ -153,7 +159,7 @@ class SB3Policy:
             rms = stats["obs_rms"]
             norm = (rms["mean"], rms["var"], stats["clip_obs"], stats["epsilon"])
         self.deterministic = deterministic
-        n_obs = int(np.prod(env.observation_space.shape))
+        n_obs = int(np.prod(obs_space.shape))
         self.filter = ObservationFilter(n_obs, self.frame_stack, *norm)
         # evaluation only: the policy stays in eval mode (SB3's predict() switches it at every
         # call, a recursive module walk that costs more than the forward pass of a small MLP)

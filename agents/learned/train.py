@@ -219,6 +219,7 @@ def train(
     """
     from stable_baselines3.common.vec_env import VecNormalize
 
+    from agents.learned.residual import residual_env
     from wing_env import ENV_ID
 
     cls = algo_class(algo)
@@ -236,10 +237,11 @@ def train(
         env_id=env_id,
         plateau=plateau,
     )
-    base_venv = _make_train_env(scenario, run.n_envs, seed, env_id)
+    wrap = functools.partial(residual_env, algo=algo, scale=run.residual_scale)
+    base_venv = wrap(_make_train_env(scenario, run.n_envs, seed, env_id))
     _check_network(algo, run, base_venv, config)  # the env's sizes, before any file is written
     out, existing = _open_run_folder(Path(out), algo, run.record, trust_pickle, restart)
-    eval_env = _make_eval_env(scenario, run.normalize, run.frame_stack, env_id, eval_episodes)
+    eval_env = _make_eval_env(scenario, run.normalize, run.frame_stack, env_id, eval_episodes, wrap)
     tb = _tensorboard_folder(out)
     found = checkpoints(out) if existing else []
     if found:
@@ -299,6 +301,7 @@ class _RunSettings:
     every: int  # env steps between callback evaluations
     ckpt_steps: int  # env steps between checkpoints
     record: dict[str, Any]  # run.json
+    residual_scale: float | None = None  # a residual controller's (agents.learned.residual)
 
 
 def _settings(
@@ -340,6 +343,7 @@ def _settings(
     recorded_hp = dict(hp)  # JSON-able: the config's keys as given (SB3 defaults for the rest)
     if frame_stack != 1:  # recorded (and hashed) only when stacking: older runs keep their hash
         recorded_hp["frame_stack"] = frame_stack
+    residual_scale = hp.pop("residual_scale", None)  # the wrapper's, not the learner's
     noise_type = hp.pop("noise_type", None)
     noise_std = float(hp.pop("noise_std", 0.1))
     if noise_type is not None:
@@ -371,7 +375,7 @@ def _settings(
         }
     )
     return _RunSettings(
-        total, n_envs, policy, normalize, frame_stack, hp, every, ckpt_steps, record
+        total, n_envs, policy, normalize, frame_stack, hp, every, ckpt_steps, record, residual_scale
     )
 
 
@@ -416,17 +420,20 @@ def _open_run_folder(
     return out, existing
 
 
-def _make_eval_env(scenario: str, normalize: bool, frame_stack: int, env_id: str, n_episodes: int):
+def _make_eval_env(
+    scenario: str, normalize: bool, frame_stack: int, env_id: str, n_episodes: int, wrap
+):
     """The callback's evaluation env: ``n_episodes`` batched wings, the training env's wrappers.
 
     All episodes of an evaluation run at once, one policy forward per step for every wing
     (SB3's ``evaluate_policy`` gives env i exactly one episode when there are as many envs as
     episodes); :class:`agents.learned.callbacks.SeededEval` seeds env i with ``EVAL_SEED + i``
-    before each evaluation. The statistics are not updated (``training=False``).
+    before each evaluation. The statistics are not updated (``training=False``). ``wrap`` is
+    the training env's innermost wrapper (a residual controller's, else the identity).
     """
     from stable_baselines3.common.vec_env import VecNormalize
 
-    eval_env = _make_train_env(scenario, n_episodes, EVAL_SEED, env_id)
+    eval_env = wrap(_make_train_env(scenario, n_episodes, EVAL_SEED, env_id))
     if normalize:
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
     return stack_frames(eval_env, frame_stack)

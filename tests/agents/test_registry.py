@@ -14,7 +14,7 @@ def test_every_controller_has_a_kind_and_a_lazy_factory():
     for spec in registry.CONTROLLERS.values():
         assert spec.kind in ("model-based", "learned")
         assert re.fullmatch(r"[\w.]+:\w+", spec.factory)
-    assert registry.ALGOS == registry.LEARNED == ("ppo", "sac", "td3")
+    assert registry.ALGOS == registry.LEARNED == ("ppo", "sac", "td3", "ppo+lqg")
     for name in ("openloop", "lqr", "lqr-fixed", "lqg", "mpc", "mpc-lqg", "clairvoyant"):
         assert registry.get(name).kind == "model-based"
     assert registry.get("lqr-fixed").mach_varying_only

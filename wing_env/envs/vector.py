@@ -422,6 +422,11 @@ class GustAlleviationVectorEnv(VectorEnv):
         return tuple(t.plant for t in self._tables)
 
     @property
+    def tables(self) -> tuple[StepTable, ...]:
+        """The step tables of the grid points (the template env's ``batch_spec().tables``)."""
+        return self._tables
+
+    @property
     def failure_limit(self) -> float:
         """Limit on |tip deflection| [m]."""
         return self._limit
