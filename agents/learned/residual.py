@@ -170,6 +170,59 @@ def residual_env(venv, algo: str, scale: float | None = None):
     return ResidualLQGVecEnv(venv, RESIDUAL_SCALE if scale is None else scale)
 
 
+class _GridPoint:
+    """The surface of an env :class:`LQG` reads, at the grid point a reset's ``info`` names.
+
+    The evaluator loads a learned controller once and runs it on a fresh env per episode
+    (:func:`agents.evaluate.run_chunk`); the LQG inside must design for each episode's plant,
+    not the first env's. The step tables are the same for every env of the scenario, so the
+    gains are the ones :class:`LQG` on the episode's own env designs (bitwise: the same inputs).
+    """
+
+    def __init__(self, env: Any) -> None:
+        base = env.unwrapped
+        self.tables = base.batch_spec().tables
+        self.scenario = base.scenario
+        self.table = self.tables[_grid_point(base)]
+
+    @property
+    def unwrapped(self) -> _GridPoint:
+        return self
+
+    @property
+    def plant(self):
+        """The plant of the selected grid point."""
+        return self.table.plant
+
+    def cost_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(Q, R, N) of the selected grid point (as the env's)."""
+        t = self.table
+        return t.Q.copy(), t.R.copy(), t.N.copy()
+
+    def observation_model(self) -> dict[str, np.ndarray]:
+        """The observation model of the selected grid point (as the env's)."""
+        return self.table.observation_model()
+
+    def select(self, info: dict[str, Any] | None) -> None:
+        """The grid point of the episode whose reset ``info`` this is (``mach``, ``altitude_m``)."""
+        if len(self.tables) == 1:
+            return
+        if not info or "mach" not in info:
+            raise ValueError("residual controller: reset(seed, info) needs the env's reset info")
+        hits = [
+            t
+            for t in self.tables
+            if t.plant.mach == info["mach"]
+            and ("altitude_m" not in info or t.altitude_m == info["altitude_m"])
+        ]
+        if len(hits) != 1:
+            raise ValueError(
+                f"residual controller: {len(hits)} grid points match mach = {info['mach']}"
+                f"{', altitude ' + str(info['altitude_m']) if 'altitude_m' in info else ''}"
+            )
+        self.table = hits[0]
+
+
 class ResidualController:
     """A residual controller on one env: :class:`LQG` plus a trained policy's correction.
 
@@ -180,7 +233,8 @@ class ResidualController:
         SB3Policy` or :class:`agents.learned.exported.ExportedPolicy`), or any object with
         ``reset`` and ``act``.
     env : gymnasium.Env
-        The env it runs on (the LQG reads its plant).
+        An env of the scenario it runs on (its step tables; each episode's grid point is read
+        from the reset ``info``, so the controller may run on other envs of the scenario).
     scale : float
         ``residual_scale`` [-].
     name : str
@@ -191,12 +245,14 @@ class ResidualController:
 
     def __init__(self, policy: Any, env: Any, scale: float, name: str = "ppo+lqg") -> None:
         self.policy = policy
-        self.lqg = LQG(env)
+        self._point = _GridPoint(env)
+        self.lqg = LQG(self._point)
         self.scale = float(scale)
         self.name = name
 
     def reset(self, seed: int | None = None, info: dict[str, Any] | None = None) -> None:
-        """Start an episode: a fresh estimate, the policy's history cleared."""
+        """Start an episode: its grid point's gains, a fresh estimate, no policy history."""
+        self._point.select(info)
         self.lqg.reset(seed, info)
         self.policy.reset(seed, info)
 

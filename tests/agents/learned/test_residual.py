@@ -53,13 +53,18 @@ def test_registered_as_a_learned_controller():
 
 @pytest.mark.parametrize("scenario", ["servo", "mach-random"])
 def test_zero_correction_is_lqg_action_for_action(scenario):
-    """With a policy output of exactly 0 the residual controller's actions are LQG's, bitwise."""
-    env_a, env_b = make_env(scenario), make_env(scenario)
-    lqg, res = LQG(env_a), ResidualController(_Zero(), env_b, scale=1.0)
-    saturated = 0
+    """With a policy output of exactly 0 the residual controller's actions are LQG's, bitwise.
+
+    As the evaluator runs a learned controller: built once, then a fresh env per episode.
+    """
+    res = ResidualController(_Zero(), make_env(scenario), scale=1.0)
+    env_a, env_b = make_env(scenario), make_env(scenario)  # not the env it was built on
+    lqg = LQG(env_a)
+    saturated, machs = 0, set()
     for seed in (11, 12):
         oa, ia = env_a.reset(seed=seed)
         ob, ib = env_b.reset(seed=seed)
+        machs.add(ia["mach"])
         lqg.reset(seed, ia)
         res.reset(seed, ib)
         done = False
@@ -75,6 +80,8 @@ def test_zero_correction_is_lqg_action_for_action(scenario):
             assert done == (tb or ub)
     if scenario == "servo":
         assert saturated > 0  # the command saturates: the clip is part of what is compared
+    else:
+        assert len(machs) == 2  # two plants: each episode gets its own gains
 
 
 def _single_actions(scenario, policy, seed, steps, scale):
