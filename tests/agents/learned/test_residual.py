@@ -230,3 +230,29 @@ def test_a_plain_ppo_model_is_not_a_residual_one(tiny_residual_run, tiny_runs):
     run, _ = tiny_residual_run
     with pytest.raises(ArtefactError, match="trained with algo = 'ppo\\+lqg', not 'ppo'"):
         make_controller("ppo", make_env("servo"), str(run), scenario="servo")
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda m: m.pop("residual"), "residual: ppo\\+lqg needs"),
+        (lambda m: m["residual"].update(scale=3.0), "residual.scale = 3.0: allowed"),
+        (lambda m: m["residual"].update(inputs=["lqg_command"]), "residual.inputs = "),
+        (lambda m: m.update(algo="ppo", output="clip"), "residual: ppo is not a residual"),
+    ],
+)
+def test_exported_residual_block_is_checked(tiny_residual_run, tmp_path, edit, message):
+    import json
+    import shutil
+
+    from agents.learned.exported import ExportedPolicy
+    from wing_env.report.io import ArtefactError
+
+    _, exported = tiny_residual_run
+    folder = tmp_path / "policy"
+    shutil.copytree(exported, folder)
+    meta = json.loads((folder / "policy.json").read_text())
+    edit(meta)
+    (folder / "policy.json").write_text(json.dumps(meta))
+    with pytest.raises(ArtefactError, match=message):
+        ExportedPolicy(folder)
