@@ -51,7 +51,7 @@ def make_env(scenario: str = "gust", env_id: str | None = None, **env_kwargs: An
             f"env_id = {short_repr(env_id)}: allowed {', '.join(wing_env.ENV_IDS[1:])}"
         )
     with warnings.catch_warnings():
-        # recorded v1 runs (results/standard/) are made with v1 on purpose; gymnasium's notice
+        # recorded v1 runs (results/standard-v1/) are made with v1 on purpose; gymnasium's notice
         # that a newer version (v2) is registered is not news here
         warnings.filterwarnings("ignore", message=r".*is out of date", category=DeprecationWarning)
         return gym.make(env_id, scenario=scenario, **env_kwargs)

@@ -3,6 +3,8 @@
     python scripts/compare_results.py results/standard/results.json other/standard/results.json
     python scripts/compare_results.py A B --record results/standard/resume-check.json
 
+(``results/standard-v1/resume-check.json`` is the record of this check on the v1 run.)
+
 Exit 0 and "identical" when every record and statistic agrees bit for bit (a killed and
 resumed run against an uninterrupted one, or a rerun on the same machine); else exit 1 and
 the first differing paths (:mod:`agents.benchmark.compare`). ``--record`` also writes a JSON record

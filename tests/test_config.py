@@ -236,7 +236,7 @@ def test_wing_and_scenario_share_one_core():
 
 
 #: sha256 of the canonical JSON dumps (agents.benchmark.provenance.config_hash) of the paper's
-#: wing and the v1 scenarios, as recorded in results/standard/results.json
+#: wing and the v1 scenarios, as recorded in results/standard-v1/results.json
 #: (metadata.config_sha256) before flight altitudes and discrete gusts existed: their
 #: configurations, hence their plants and event streams, are unchanged.
 V1_CONFIG_SHA256 = {

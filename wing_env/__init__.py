@@ -37,7 +37,7 @@ import gymnasium  # noqa: E402
 
 #: The v2 id: the v2 scenario set (flight at altitude, design gusts, structural limits).
 ENV_ID_V2 = "wing_env/GustAlleviation-v2"
-#: The v1 id, kept bit for bit (its scenarios, results/standard/ and published numbers).
+#: The v1 id, kept bit for bit (its scenarios, results/standard-v1/ and its numbers).
 ENV_ID_V1 = "wing_env/GustAlleviation-v1"
 #: The default id of the CLI, the benchmark and the agents.
 ENV_ID = ENV_ID_V2

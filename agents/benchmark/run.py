@@ -290,7 +290,7 @@ def _plan(preset, scenarios, controllers, episodes, train_seeds, timesteps, seed
     from agents.learned.hyperparams import load_hyperparameters
     from wing_env.envs.scenario import scenario_names
 
-    env_id = preset.get("env_id", registry.ENV_ID)  # STANDARD: v1, as results/standard/ ran
+    env_id = preset.get("env_id", registry.ENV_ID)  # STANDARD_V1: v1, as results/standard-v1/ ran
     shipped = set(scenario_names(scenario_set_of(env_id)))
     scenarios, missing_sc = _resolve(
         scenarios, preset["scenarios"], shipped.__contains__, "scenario"

@@ -98,8 +98,8 @@ def test_a_recorded_env_id_is_honoured_when_a_policy_is_loaded(tmp_path):
     from wing_env.report.io import read_json
 
     root = Path(__file__).resolve().parents[2]
-    policy = root / "results" / "standard" / "policies" / "ppo-gust-seed0"
-    assert model_env_id(policy) == wing_env.ENV_ID_V1  # results/standard/ is a v1 run
+    policy = root / "results" / "standard-v1" / "policies" / "ppo-gust-seed0"
+    assert model_env_id(policy) == wing_env.ENV_ID_V1  # results/standard-v1/ is a v1 run
     assert read_json(policy / "policy.json", "policy")["env_id"] == wing_env.ENV_ID_V1
     assert model_env_id(None) is None and model_env_id(tmp_path) is None
     with pytest.raises(ConfigError, match="models were trained on 'wing_env/GustAlleviation-v1"):

@@ -1,4 +1,4 @@
-"""The committed standard run: its published policies reproduce its records (slow)."""
+"""The committed v1 standard run (results/standard-v1/): its policies reproduce its records."""
 
 from __future__ import annotations
 
@@ -12,10 +12,10 @@ pytest.importorskip("stable_baselines3")
 
 from agents.evaluate import evaluate  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2] / "results" / "standard"
+ROOT = Path(__file__).resolve().parents[2] / "results" / "standard-v1"
 RESULTS = ROOT / "results.json"
 
-pytestmark = pytest.mark.skipif(not RESULTS.is_file(), reason="no committed standard run")
+pytestmark = pytest.mark.skipif(not RESULTS.is_file(), reason="no committed v1 standard run")
 
 
 def _runs():
@@ -30,7 +30,7 @@ def _runs():
 
 
 def test_a_killed_and_resumed_repeat_gave_the_committed_results():
-    """results/standard/resume-check.json: a repeat of the standard run, killed and resumed."""
+    """results/standard-v1/resume-check.json: a repeat of the v1 run, killed and resumed."""
     from agents.benchmark.compare import canonical_sha256
 
     check = json.loads((ROOT / "resume-check.json").read_text())
@@ -61,7 +61,7 @@ def test_the_standard_run_meets_its_own_contract():
 
 
 # Matrix products are bit-reproducible only on the BLAS kernel the run was made on (OpenBLAS
-# picks one per processor; agents.benchmark.provenance.blas_kernel). The committed standard run
+# picks one per processor; agents.benchmark.provenance.blas_kernel). The committed v1 run
 # predates that record. Measured on an AMD EPYC (OpenBLAS Haswell kernel) against the committed
 # file: returns, peaks and RMS values agree to 1.3e-9 relative, the efficacy to 6e-9; the
 # ``*_pct`` reductions (near-zero differences of two peaks, in percentage points) to 2e-9 points

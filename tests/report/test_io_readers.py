@@ -233,7 +233,7 @@ def test_a_results_file_that_is_a_device_or_fifo_is_one_line(tmp_path):
     fifo = tmp_path / "results.json"
     os.mkfifo(fifo)
     ok = tmp_path / "ok.json"  # the results file is read (and its shape checked) first
-    ok.write_bytes((Path(__file__).parents[2] / "results/standard/results.json").read_bytes())
+    ok.write_bytes((Path(__file__).parents[2] / "results/standard-v1/results.json").read_bytes())
     for src in ("/dev/zero", str(fifo)):  # before: MemoryError, and a FIFO waited forever
         for args in ([src], [str(ok), "--ablations", src]):
             p = _cli("report-docs", *args, "--doc", str(tmp_path / "d.md"), timeout=60)

@@ -340,12 +340,13 @@ def add_benchmark(sub: Subparsers) -> None:
     p.add_argument(
         "--name",
         type=report_name,
-        help="report name (reports/<name>/); 'standard' selects the standard preset",
+        help="report name (reports/<name>/); 'standard' selects the standard preset (v2), "
+        "'standard-v1' the earlier v1 run's (results/standard-v1/)",
     )
     p.add_argument("--out", default="reports", help="parent folder of the report")
     p.add_argument(
         "--scenarios",
-        help="comma-separated scenarios (default: preset; v2 set, --name standard: v1)",
+        help="comma-separated scenarios (default: preset; v2 set, --name standard-v1: v1)",
     )
     p.add_argument(
         "--controllers",
@@ -374,7 +375,7 @@ def add_benchmark(sub: Subparsers) -> None:
         "--workers",
         type=workers,
         help="worker processes (default: the preset's: --quick min(2, CPU count), --name "
-        "standard one per core, otherwise 1; the numbers do not depend on it)",
+        "standard(-v1) one per core, otherwise 1; the numbers do not depend on it)",
     )
     add_overwrite_option(p)
     p.set_defaults(func=cmd_benchmark)

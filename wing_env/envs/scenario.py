@@ -485,7 +485,7 @@ class ObservationConfig(Block):
     @model_serializer(mode="wrap")
     def _without_unused(self, handler: Any) -> dict[str, Any]:
         # without the altitude and preview entries the block dumps as before they existed
-        # (v1's config hashes, results/standard/results.json)
+        # (v1's config hashes, results/standard-v1/results.json)
         return _drop_unset_defaults(self, handler(self), _V2_OBSERVATION_KEYS)
 
 

@@ -74,7 +74,7 @@ def test_agent_configs_are_valid_rl_zoo3_blocks(algo):
     from wing_env.resources import config_text
 
     data = yaml.safe_load(config_text("agents", algo))
-    # one block per env id: v1's (results/standard/) and the default's (v2)
+    # one block per env id: v1's (results/standard-v1/) and the default's (v2)
     assert (
         list(data)
         == ["wing_env/GustAlleviation-v1", ENV_ID]
@@ -83,7 +83,7 @@ def test_agent_configs_are_valid_rl_zoo3_blocks(algo):
             "wing_env/GustAlleviation-v2",
         ]
     )
-    # v1's block is the one results/standard/ was trained with (its recorded config hash)
+    # v1's block is the one results/standard-v1/ was trained with (its recorded config hash)
     _assert_v1_block_is_the_committed_runs(algo)
     block = data[ENV_ID]
     allowed = set(inspect.signature(algo_class(algo).__init__).parameters) - {"self", "env"}
@@ -99,12 +99,10 @@ def _assert_v1_block_is_the_committed_runs(algo: str) -> None:
     from agents.benchmark.provenance import config_hash
     from agents.learned.hyperparams import load_hyperparameters
 
-    results = Path(__file__).resolve().parents[3] / "results" / "standard" / "results.json"
-    if not results.is_file():
-        return
+    # the committed v1 run (results/standard/ is the v2 rerun's, trained with the v2 blocks)
+    results = Path(__file__).resolve().parents[3] / "results" / "standard-v1" / "results.json"
     meta = json.loads(results.read_text())["metadata"]
-    if meta["env_id"] != "wing_env/GustAlleviation-v1":
-        return
+    assert meta["env_id"] == "wing_env/GustAlleviation-v1"
     hp = load_hyperparameters(algo, env_id="wing_env/GustAlleviation-v1")
     assert config_hash(hp) == meta["config_sha256"]["agents"][algo]
 
