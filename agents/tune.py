@@ -107,19 +107,50 @@ def _off_policy(trial, action_noise: bool) -> dict[str, Any]:
     return hp
 
 
-#: Per algorithm: trial -> the hyperparameter block (without n_timesteps).
+def _ppo_batched(trial) -> dict[str, Any]:
+    """PPO in the massively parallel regime (Isaac Gym / Brax): many wings, short rollouts."""
+    width = trial.suggest_categorical("width", [64, 128])
+    return {
+        "n_envs": trial.suggest_categorical("n_envs", [128, 256, 512]),
+        "n_steps": trial.suggest_categorical("n_steps", [32, 64, 128]),
+        "batch_size": trial.suggest_categorical("batch_size", [2048, 4096, 8192]),
+        "n_epochs": trial.suggest_categorical("n_epochs", [3, 5, 10]),
+        "gamma": trial.suggest_categorical("gamma", [0.98, 0.99, 0.995]),
+        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
+        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 2e-3, log=True),
+        "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
+        "ent_coef": 0.0,
+        "policy_kwargs": (
+            f"dict(net_arch=[{width}, {width}], "
+            f"log_std_init={trial.suggest_float('log_std_init', -2.0, -0.5):.3f})"
+        ),
+    }
+
+
+#: Per algorithm: trial -> the hyperparameter block (without n_timesteps). The search of the
+#: v1 configs (8 envs); the v2 search of PPO is :data:`BATCHED_SEARCH_SPACES`.
 SEARCH_SPACES: dict[str, Callable[[Any], dict[str, Any]]] = {
     "ppo": _ppo,
     "sac": lambda t: _off_policy(t, action_noise=False),
     "td3": lambda t: _off_policy(t, action_noise=True),
 }
+#: The batched regime's spaces (issue 21), used for the default env id (v2).
+BATCHED_SEARCH_SPACES: dict[str, Callable[[Any], dict[str, Any]]] = {
+    **SEARCH_SPACES,
+    "ppo": _ppo_batched,
+}
 
 
-def sample(algo: str, trial) -> dict[str, Any]:
-    """One trial's hyperparameter block for ``algo`` (normalize on, MlpPolicy)."""
-    if algo not in SEARCH_SPACES:
-        raise ConfigError(f"algo = {algo!r}: allowed {', '.join(SEARCH_SPACES)}")
-    return {"policy": "MlpPolicy", "normalize": True, **SEARCH_SPACES[algo](trial)}
+def sample(algo: str, trial, space: str = "batched") -> dict[str, Any]:
+    """One trial's hyperparameter block for ``algo`` (normalize on, MlpPolicy).
+
+    ``space``: ``"batched"`` (:data:`BATCHED_SEARCH_SPACES`, the v2 configs) or ``"v1"``
+    (:data:`SEARCH_SPACES`, the search that made the v1 configs).
+    """
+    spaces = BATCHED_SEARCH_SPACES if space == "batched" else SEARCH_SPACES
+    if algo not in spaces:
+        raise ConfigError(f"algo = {algo!r}: allowed {', '.join(spaces)}")
+    return {"policy": "MlpPolicy", "normalize": True, **spaces[algo](trial)}
 
 
 def _yaml_value(value: Any) -> str:
@@ -240,9 +271,11 @@ def train_and_score(
     return run, episode_returns(algo, scenario, episode_seeds, model=str(run))
 
 
-def _trial(algo: str, scenario: str, trial, timesteps: int, root: Path, seeds) -> dict[str, Any]:
+def _trial(
+    algo: str, scenario: str, trial, timesteps: int, root: Path, seeds, space: str = "batched"
+) -> dict[str, Any]:
     """Sample, train and score one trial in ``root/trial-<n>``: its record."""
-    hp = sample(algo, trial)
+    hp = sample(algo, trial, space)
     folder = root / f"trial-{trial.number:03d}"
     folder.mkdir(parents=True, exist_ok=False)
     config = folder / f"{algo}.yaml"
@@ -276,6 +309,7 @@ def run_study(
     workdir: str | Path | None = None,
     progress: Callable[[str], None] | None = None,
     checkpoint: Callable[[dict[str, Any]], None] | None = None,
+    space: str = "batched",
 ) -> dict[str, Any]:
     """Run an Optuna study; returns the JSON-able record of every trial and the best block.
 
@@ -303,6 +337,8 @@ def run_study(
         Called with one line per finished trial.
     checkpoint : callable, optional
         Called with the study record (as returned) after every trial.
+    space : {"batched", "v1"}
+        Search space (:func:`sample`): the batched regime of the v2 configs, or the v1 search.
     """
     import optuna
 
@@ -319,7 +355,7 @@ def run_study(
     root = Path(tmp.name if tmp is not None else workdir)
 
     def objective(trial) -> float:
-        records.append(_trial(algo, scenario, trial, timesteps, root, seeds))
+        records.append(_trial(algo, scenario, trial, timesteps, root, seeds, space))
         if progress is not None:
             r = records[-1]
             progress(
@@ -343,6 +379,7 @@ def run_study(
                 "episode_seeds": seeds,
             },
             "sampler": {"name": "TPESampler", "seed": sampler_seed},
+            "search_space": space,
             "first_trial": first,
             "timeout_s": timeout_s,
             "seed_range": [TUNING_SEEDS.start, TUNING_SEEDS.stop],

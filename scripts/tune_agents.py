@@ -26,6 +26,14 @@ from wing_env.resources import config_dir
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _shown(path: Path) -> str:
+    """``path`` relative to the repository when inside it."""
+    try:
+        return str(path.resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
 def main() -> int:
     """Run one study from the command line."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -44,6 +52,12 @@ def main() -> int:
     p.add_argument("--first", help="JSON parameters of the first trial (enqueued)")
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "tuning")
     p.add_argument("--write-config", action="store_true", help="ship the best block")
+    p.add_argument(
+        "--space",
+        choices=["batched", "v1"],
+        default="batched",
+        help="search space: the batched regime (v2 configs) or the v1 search (8 envs)",
+    )
     a = p.parse_args()
     if a.from_record is not None:
         record = a.from_record
@@ -53,6 +67,7 @@ def main() -> int:
         a.timesteps, a.episodes = study["timesteps"], len(study["objective"]["episode_seeds"])
         a.trials, a.sampler_seed = len(study["trials"]), study["sampler"]["seed"]
         a.timeout_s, a.first = study.get("timeout_s"), None
+        a.space = study.get("search_space", "v1")  # the records before it: the v1 search
         first = study.get("first_trial")
         a.first = json.dumps(first, separators=(", ", ": ")) if first else None
     else:
@@ -76,6 +91,7 @@ def main() -> int:
                 first=json.loads(a.first) if a.first else None,
                 progress=lambda line: print(line, flush=True),
                 checkpoint=save,
+                space=a.space,
             )
         save(study)
     best = study["best"]
@@ -87,6 +103,8 @@ def main() -> int:
             f"--sampler-seed {a.sampler_seed}"
             + (f" --timeout-s {a.timeout_s:g}" if a.timeout_s else "")
             + (f" --first '{a.first}'" if a.first else "")
+            + (f" --out {_shown(a.out)}" if a.out != ROOT / "docs" / "tuning" else "")
+            + (" --space v1" if a.space == "v1" else "")
             + " --write-config"
         )
         target = Path(str(config_dir("agents"))) / f"{a.algo}.yaml"
@@ -100,7 +118,7 @@ def main() -> int:
                 f"Best of {len(study['trials'])} Optuna TPE trials on scenario "
                 f"{a.scenario} (trial {best['number']}, mean return "
                 f"{best['mean_return']:.4f} over {a.episodes} tuning episodes).",
-                f"Every trial: docs/tuning/{record.name}. Regenerate: {command}",
+                f"Every trial: {_shown(record)}. Regenerate: {command}",
                 "Units: steps. Seeds: the tuning range of agents/registry.py only.",
             ],
             existing=old,
