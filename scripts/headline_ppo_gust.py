@@ -9,8 +9,8 @@ time (1: the per-seed time on an otherwise idle machine). Every policy and LQG p
 ``--episodes`` benchmark episodes (seeds from ``EPISODE_SEEDS.start``). Prints the IQM efficacy
 of PPO over seeds x episodes with its 95 % stratified-bootstrap CI, LQG's IQM, the verdict
 (met: the CI's lower end above LQG's IQM) and each seed's training time; ``--write`` stores it
-in ``docs/img/headline_ppo_gust.json``, from which the README's sentence is checked
-(``tests/test_readme.py``).
+in ``docs/img/headline_ppo_gust.json`` and rewrites the README's marked sentence from it
+(:func:`headline_sentence`; ``tests/test_readme.py`` checks that the two agree).
 """
 
 from __future__ import annotations
@@ -29,7 +29,34 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "img" / "headline_ppo_gust.json"
+README = ROOT / "README.md"
 LIMIT_S = 120.0  # the README's promise: at most two minutes of training per seed
+BEGIN = "<!-- headline (scripts/headline_ppo_gust.py --write; do not edit) -->"
+END = "<!-- headline end -->"
+
+
+def headline_sentence(record: dict) -> str:
+    """The README's sentence, from the record (numbers as the record has them)."""
+    iv = record["ppo_efficacy_iqm"]
+    verdict = "beats" if record["beats_lqg"] else "does not beat"
+    return (
+        f"`{record['command']}` with the shipped config {verdict} LQG on `gust`: IQM efficacy "
+        f"{iv['estimate']:.3f} [95 % CI {iv['ci_low']:.3f}, {iv['ci_high']:.3f}] over "
+        f"{len(record['train_seeds'])} training seeds x {iv['n']} episodes, against LQG's "
+        f"{record['lqg_efficacy_iqm']:.3f}; each seed trained in at most "
+        f"{record['max_train_wall_s']:.0f} s on {record['cpu_count']} cores "
+        f"({record['jobs']} training process at a time; `python scripts/headline_ppo_gust.py`)."
+    )
+
+
+def write_readme(record: dict) -> None:
+    """Replace the README's marked sentence with :func:`headline_sentence`."""
+    text = README.read_text(encoding="utf-8")
+    if text.count(BEGIN) != 1 or text.count(END) != 1:
+        raise SystemExit(f"{README}: expected one marked headline ({BEGIN} ... {END})")
+    head, rest = text.split(BEGIN)
+    _, tail = rest.split(END)
+    README.write_text(f"{head}{BEGIN}\n{headline_sentence(record)}\n{END}{tail}", "utf-8")
 
 
 def train_one(seed: int, folder: Path) -> float:
@@ -99,7 +126,8 @@ def main() -> None:
     print(json.dumps(record, indent=1))
     if a.write:
         OUT.write_text(json.dumps(record, indent=1) + "\n")
-        print(f"written to {OUT.relative_to(ROOT)}")
+        write_readme(record)
+        print(f"written to {OUT.relative_to(ROOT)} and README.md")
 
 
 if __name__ == "__main__":
