@@ -34,6 +34,39 @@ def _shown(path: Path) -> str:
         return str(path)
 
 
+def _write_config(a: argparse.Namespace, study: dict, record: Path) -> None:
+    """Ship the study's best block as this env id's block of configs/agents/<algo>.yaml."""
+    best = study["best"]
+    command = (
+        f"python scripts/tune_agents.py --algo {a.algo} --scenario {a.scenario} "
+        f"--trials {a.trials} --timesteps {a.timesteps} --episodes {a.episodes} "
+        f"--sampler-seed {a.sampler_seed}"
+        + (f" --timeout-s {a.timeout_s:g}" if a.timeout_s else "")
+        + (f" --first '{a.first}'" if a.first else "")
+        + (f" --out {_shown(a.out)}" if a.out != ROOT / "docs" / "tuning" else "")
+        + (" --space v1" if a.space == "v1" else "")
+        + " --write-config"
+    )
+    target = Path(str(config_dir("agents"))) / f"{a.algo}.yaml"
+    # this env id's block replaced; the other env ids' blocks of the file kept as they are
+    old = target.read_text(encoding="utf-8") if target.exists() else None
+    text = render_agent_yaml(
+        a.algo,
+        best["hyperparameters"],
+        a.timesteps,
+        [
+            f"Best of {len(study['trials'])} Optuna TPE trials on scenario "
+            f"{a.scenario} (trial {best['number']}, mean return "
+            f"{best['mean_return']:.4f} over {a.episodes} tuning episodes).",
+            f"Every trial: {_shown(record)}. Regenerate: {command}",
+            "Units: steps. Seeds: the tuning range of agents/registry.py only.",
+        ],
+        existing=old,
+    )
+    target.write_text(text, encoding="utf-8")
+    print(f"wrote {target}")
+
+
 def main() -> int:
     """Run one study from the command line."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -97,34 +130,7 @@ def main() -> int:
     best = study["best"]
     print(f"best {a.algo} trial {best['number']}: mean return {best['mean_return']:.4f}")
     if a.write_config:
-        command = (
-            f"python scripts/tune_agents.py --algo {a.algo} --scenario {a.scenario} "
-            f"--trials {a.trials} --timesteps {a.timesteps} --episodes {a.episodes} "
-            f"--sampler-seed {a.sampler_seed}"
-            + (f" --timeout-s {a.timeout_s:g}" if a.timeout_s else "")
-            + (f" --first '{a.first}'" if a.first else "")
-            + (f" --out {_shown(a.out)}" if a.out != ROOT / "docs" / "tuning" else "")
-            + (" --space v1" if a.space == "v1" else "")
-            + " --write-config"
-        )
-        target = Path(str(config_dir("agents"))) / f"{a.algo}.yaml"
-        # this env id's block replaced; the other env ids' blocks of the file kept as they are
-        old = target.read_text(encoding="utf-8") if target.exists() else None
-        text = render_agent_yaml(
-            a.algo,
-            best["hyperparameters"],
-            a.timesteps,
-            [
-                f"Best of {len(study['trials'])} Optuna TPE trials on scenario "
-                f"{a.scenario} (trial {best['number']}, mean return "
-                f"{best['mean_return']:.4f} over {a.episodes} tuning episodes).",
-                f"Every trial: {_shown(record)}. Regenerate: {command}",
-                "Units: steps. Seeds: the tuning range of agents/registry.py only.",
-            ],
-            existing=old,
-        )
-        target.write_text(text, encoding="utf-8")
-        print(f"wrote {target}")
+        _write_config(a, study, record)
     return 0
 
 

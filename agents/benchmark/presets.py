@@ -84,10 +84,12 @@ STANDARD_V1 = {
 #: the open-loop -> LQR gap, no earlier than a quarter of its cap; the cap is twice the
 #: config's n_timesteps (a run not plateaued at its budget trains on; one that plateaus
 #: earlier stops). How each run ended is in results.json. PPO from 10 training seeds, the
-#: others from 5.
+#: others from 5; the residual ``ppo+lqg`` on ``servo`` and ``saturated`` only.
 STANDARD = {
     "scenarios": ("gust", "mach-random", "servo", "flutter", "saturated"),
-    "controllers": (*_CLASSICAL, "ppo", "sac", "td3"),
+    "controllers": (*_CLASSICAL, "ppo", "sac", "td3", "ppo+lqg"),
+    # the residual is for the actuator-limited scenarios (issue 21 section 2)
+    "controller_scenarios": {"ppo+lqg": ("servo", "saturated")},
     "episodes": 30,
     "timesteps": None,  # each agent config's n_timesteps, times cap_factor: the cap
     "cap_factor": 2,

@@ -315,13 +315,12 @@ def _plan(preset, scenarios, controllers, episodes, train_seeds, timesteps, seed
     if timesteps is None:
         timesteps = preset["timesteps"]
     cfgs = {sc: _scenario_config(sc, env_id) for sc in scenarios}
-    trained_on = preset.get("learned_scenarios") or scenarios  # QUICK: PPO on gust only
     per_sc = {
         sc: [
             c
             for c in names
             if (not registry.get(c).mach_varying_only or _mach_varies(cfgs[sc]))
-            and (not registry.get(c).learned or sc in trained_on)
+            and sc in _scenarios_of(preset, c, scenarios)
         ]
         for sc in scenarios
     }
@@ -352,6 +351,20 @@ def _plan(preset, scenarios, controllers, episodes, train_seeds, timesteps, seed
         env_id,
         per_algo,
     )
+
+
+def _scenarios_of(preset: dict[str, Any], controller: str, scenarios: list[str]) -> list[str]:
+    """The scenarios a controller runs on: a learned one only where the preset trains it.
+
+    ``learned_scenarios`` (QUICK: PPO on ``gust`` only) limits every learned controller,
+    ``controller_scenarios`` one by name (the residual ``ppo+lqg`` on the actuator-limited
+    scenarios it is for).
+    """
+    if not registry.get(controller).learned:
+        return scenarios
+    only = preset.get("controller_scenarios", {}).get(controller)
+    only = only or preset.get("learned_scenarios") or scenarios
+    return [sc for sc in scenarios if sc in only]
 
 
 def _check_seeds(learned, hps, ep_seeds, tr_seeds) -> None:

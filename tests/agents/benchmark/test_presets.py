@@ -61,3 +61,23 @@ def test_the_docs_v1_budget_is_the_committed_v1_runs():
         for envs, lo, hi in said:
             assert n_envs == {int(envs)}, doc
             assert (min(steps), max(steps)) == (int(lo) * 1000, int(hi) * 1000), doc
+
+
+def test_the_v2_standard_plan_trains_to_a_plateau_with_its_seeds(tmp_path):
+    """PPO x 10 seeds, SAC/TD3 x 5, ppo+lqg x 5 on servo/saturated only; caps 2x the budget."""
+    from agents.benchmark.run import _plan, _train_tasks
+    from wing_env.report.io import prepare_output_folder
+
+    plan = _plan(STANDARD, None, None, None, None, None, 0)
+    assert plan.env_id == "wing_env/GustAlleviation-v2"
+    target = prepare_output_folder(tmp_path / "report", option="--out", kind="benchmark")
+    tasks = _train_tasks(plan, tmp_path / "runs", False, target)
+    count = {}
+    for t in tasks:
+        count.setdefault(t.algo, set()).add((t.scenario, t.seed))
+        assert t.plateau_fraction == STANDARD["plateau_fraction"] and t.eval_episodes == 10
+        assert t.timesteps == STANDARD["cap_factor"] * plan.hps[t.algo]["n_timesteps"]
+    assert len(count["ppo"]) == 5 * 10 and len(count["sac"]) == len(count["td3"]) == 5 * 5
+    assert {sc for sc, _ in count["ppo+lqg"]} == {"servo", "saturated"}
+    assert len(count["ppo+lqg"]) == 2 * 5
+    assert "ppo+lqg" not in plan.per_scenario["gust"] and "ppo" in plan.per_scenario["gust"]
