@@ -134,10 +134,20 @@ SEARCH_SPACES: dict[str, Callable[[Any], dict[str, Any]]] = {
     "sac": lambda t: _off_policy(t, action_noise=False),
     "td3": lambda t: _off_policy(t, action_noise=True),
 }
-#: The batched regime's spaces (issue 21), used for the default env id (v2).
+def _residual_batched(trial) -> dict[str, Any]:
+    """The residual ``ppo+lqg``: PPO's batched space and the correction's scale."""
+    return {
+        **_ppo_batched(trial),
+        "residual_scale": trial.suggest_categorical("residual_scale", [0.25, 0.5, 1.0]),
+    }
+
+
+#: The batched regime's spaces (issue 21), used for the default env id (v2): one per
+#: registered algorithm.
 BATCHED_SEARCH_SPACES: dict[str, Callable[[Any], dict[str, Any]]] = {
     **SEARCH_SPACES,
     "ppo": _ppo_batched,
+    "ppo+lqg": _residual_batched,
 }
 
 

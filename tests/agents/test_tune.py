@@ -57,9 +57,10 @@ def test_one_search_space_per_algorithm_td3_explores_by_action_noise():
     import optuna
 
     from agents.registry import ALGOS
-    from agents.tune import SEARCH_SPACES
+    from agents.tune import BATCHED_SEARCH_SPACES, SEARCH_SPACES
 
-    assert tuple(SEARCH_SPACES) == ALGOS
+    assert tuple(BATCHED_SEARCH_SPACES) == ALGOS  # the v2 search: every algorithm
+    assert tuple(SEARCH_SPACES) == ("ppo", "sac", "td3")  # the v1 search
     optuna.logging.set_verbosity(optuna.logging.WARNING)
 
     def trial():
@@ -68,6 +69,8 @@ def test_one_search_space_per_algorithm_td3_explores_by_action_noise():
     blocks = {a: sample(a, trial()) for a in ALGOS}
     assert blocks["td3"]["noise_type"] == "normal" and blocks["td3"]["noise_std"] > 0
     assert "noise_type" not in blocks["sac"] and "noise_type" not in blocks["ppo"]
+    assert blocks["ppo+lqg"]["residual_scale"] in (0.25, 0.5, 1.0)
+    assert blocks["ppo"]["n_envs"] >= 128 and sample("ppo", trial(), "v1")["n_envs"] == 8
 
 
 def test_writing_one_env_ids_block_keeps_the_others():
