@@ -134,6 +134,8 @@ SEARCH_SPACES: dict[str, Callable[[Any], dict[str, Any]]] = {
     "sac": lambda t: _off_policy(t, action_noise=False),
     "td3": lambda t: _off_policy(t, action_noise=True),
 }
+
+
 def _residual_batched(trial) -> dict[str, Any]:
     """The residual ``ppo+lqg``: PPO's batched space and the correction's scale."""
     return {

@@ -16,7 +16,10 @@ from wing_env.config_core import ConfigError
 def test_config_replaces_or_adds_the_key():
     block = yaml.safe_load(ablation_config("ppo", "learning_rate", 0.001))[ENV_ID]
     assert block["learning_rate"] == 0.001
-    assert block["n_envs"] == 8  # the rest of the shipped block is kept
+    from agents.learned.hyperparams import load_hyperparameters
+
+    # the rest of the shipped block is kept
+    assert block["n_envs"] == load_hyperparameters("ppo", env_id=ENV_ID)["n_envs"]
     block = yaml.safe_load(ablation_config("sac", "frame_stack", 4))[ENV_ID]
     assert block["frame_stack"] == 4
 

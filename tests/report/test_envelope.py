@@ -166,6 +166,17 @@ def _figure_script():
     return mod, path.parents[1] / "docs" / "img" / "flight_envelope.json"
 
 
+def _close(a, b, rel: float = 1e-9) -> bool:
+    """JSON values equal, floats to ``rel`` (numbers of another kernel's last digits)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k], rel) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y, rel) for x, y in zip(a, b))
+    if isinstance(a, float) and isinstance(b, float):
+        return a == pytest.approx(b, rel=rel, abs=1e-12)
+    return a == b
+
+
 @pytest.mark.parametrize("case", ["paper", "gust", "flutter"])
 def test_documented_envelope_numbers_are_the_scripts(case):
     """docs/img/flight_envelope.json (docs/physics.md section 12) is what the script computes.
@@ -182,11 +193,13 @@ def test_documented_envelope_numbers_are_the_scripts(case):
     cfg = mod.CASES[case][1]()
     hs = (0.0, 10000.0, 20000.0)
     env = json.loads(json.dumps(flight_envelope(cfg, hs, DEFAULT_MACHS).to_dict()))
-    assert entry["margins"] == env["margins"]
+    # eigenvalue growth rates differ in the last digits between BLAS kernels (OpenBLAS picks
+    # one per processor): compared at 1e-9 relative, the rest as written
+    assert _close(entry["margins"], env["margins"])
     for i, h in enumerate(hs):
         k = entry["altitudes_m"].index(h)
-        assert entry["divergence_mach"][k] == env["divergence_mach"][i]
-        assert entry["flutter_intervals"][k] == env["flutter_intervals"][i]
+        assert _close(entry["divergence_mach"][k], env["divergence_mach"][i])
+        assert _close(entry["flutter_intervals"][k], env["flutter_intervals"][i])
     fc = cfg.flight_condition()
     for key in (*mod.FLIGHT_KEYS, "dynamic_pressure"):
         assert entry[key] == getattr(fc, key)
