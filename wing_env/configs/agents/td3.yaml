@@ -18,21 +18,27 @@ wing_env/GustAlleviation-v1:
   policy_kwargs: "dict(net_arch=[32, 32])"
   noise_type: "normal"
   noise_std: 0.2
-# v2 (the default env id): v1's tuned values, not yet tuned on the v2 scenarios;
+# v2 (the default env id): a FastTD3-style recipe (Seo et al. 2025; issue 21), not Optuna-tuned:
+# 256 wings per step, 4 gradient steps per step of the 256 (1 update per 64 env steps), batch
+# 512, [128, 128], lr 1e-3, tau 0.01, action noise 0.2, 1M env steps (a few minutes on one
+# core). Sized by the cost of one update: python scripts/bench_offpolicy.py --algos td3
+# --choices 256:512:128x2:4 (other sizes: its default --choices). Checked: wing-env train --algo
+# td3 --scenario gust, then wing-env evaluate --controller td3,lqg --model runs/td3-gust
+# --episodes 30 --seed 2000000 (lr 3e-4 or 6e-4, tau 0.005 or noise 0.1 learned less).
 # retune: python scripts/tune_agents.py --algo td3 ... --write-config (keeps the v1 block).
 wing_env/GustAlleviation-v2:
-  n_envs: 8
-  n_timesteps: 25000.0
+  n_envs: 256
+  n_timesteps: 1000000.0
   policy: "MlpPolicy"
   normalize: true
-  buffer_size: 100000
-  learning_starts: 2000
-  batch_size: 256
-  gamma: 0.98
-  tau: 0.005
-  learning_rate: 0.00014555846498659253
+  buffer_size: 1000000
+  learning_starts: 5000
+  batch_size: 512
+  gamma: 0.99
+  tau: 0.01
+  learning_rate: 0.001
   train_freq: 1
-  gradient_steps: 1
-  policy_kwargs: "dict(net_arch=[32, 32])"
+  gradient_steps: 4
+  policy_kwargs: "dict(net_arch=[128, 128])"
   noise_type: "normal"
   noise_std: 0.2
