@@ -19,6 +19,7 @@ from pathlib import Path
 
 from threadpoolctl import threadpool_limits
 
+from agents.registry import ALGOS
 from agents.tune import render_agent_yaml, run_study
 from wing_env.report.io import read_json
 from wing_env.resources import config_dir
@@ -70,7 +71,7 @@ def _write_config(a: argparse.Namespace, study: dict, record: Path) -> None:
 def main() -> int:
     """Run one study from the command line."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--algo", required=True, choices=["ppo", "sac", "td3"])
+    p.add_argument("--algo", required=True, choices=list(ALGOS))
     p.add_argument("--scenario", default="gust")
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--timesteps", type=int, help="budget of every trial")
