@@ -17,7 +17,13 @@ wing_env/GustAlleviation-v1:
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=[32, 32], log_std_init=-1.187)"
 # v2 (the default env id): batched training in the massively parallel style (Isaac Gym /
-# Brax PPO: many wings per step, short rollouts, large minibatches); issue 21.
+# Brax PPO: many wings per step, short rollouts, large minibatches); issue 21. Trial 0 of the
+# batched-space study docs/tuning/v2/ppo-gust.json (python scripts/tune_agents.py --algo ppo
+# --scenario gust --trials 8 --timesteps 2000000 --episodes 10 --sampler-seed 0 --out
+# docs/tuning/v2 --first <this block>). The study's best trial scored on one training seed;
+# retrained from a second seed it fell far below LQG, while this block held, so this block is
+# shipped (docs/tuning/v2/ppo-gust-second-seed.json). Its check over five seeds is
+# docs/img/headline_ppo_gust.json (README).
 wing_env/GustAlleviation-v2:
   n_envs: 256
   n_timesteps: 2000000.0
