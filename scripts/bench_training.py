@@ -1,7 +1,7 @@
 """Training throughput: each shipped config end to end vs its learner alone, and the split.
 
     python scripts/bench_training.py [--algos ppo,sac,td3] [--steps 1000000]
-        [--steps-off 100000] [--scenario gust] [--no-split] [--write]
+        [--steps-off 100000] [--scenario gust] [--repeats 3] [--no-split] [--write]
 
 For each algorithm, in one run (one BLAS thread, one torch thread, as ``wing-env train``):
 
@@ -11,11 +11,13 @@ For each algorithm, in one run (one BLAS thread, one torch thread, as ``wing-env
 - **learner only**: the same SB3 class and hyperparameters on :class:`ZeroCostVecEnv`, an
   SB3 ``VecEnv`` of the same shapes whose step costs nothing (no VecNormalize, no callbacks):
   the most a learner of this config can do here;
-- their **ratio** (1.0: training runs at the learner's own speed);
-- the **split** of an in-process ``agents.learned.train.train`` run of the same config into
+- their **ratio** (1.0: training runs at the learner's own speed), each rate the median of
+  ``--repeats`` interleaved measurements;
+- the **start-up**: the wall time of a 1-step ``wing-env train`` process (one rollout);
+- the **split** of one in-process ``agents.learned.train.train`` run of the same config into
   env steps (all wrappers), policy forward (rollout actions), buffer (adds, returns, samples),
-  gradient steps, evaluation callbacks, checkpoints, and the rest of ``learn``; and the cost of
-  one gradient update [ms].
+  gradient steps, evaluation callbacks, checkpoints, and the rest of ``learn`` (its shares are
+  the point: one run, not a median); and the cost of one gradient update [ms].
 
 The target of issue 21 is PPO's ratio >= 0.8 over 1M steps on an idle machine. Timings are
 printed, never asserted: run this script, do not test it. ``--write`` puts the printed lines
@@ -286,6 +288,7 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=1_000_000, help="env steps of on-policy runs")
     p.add_argument("--steps-off", type=int, default=100_000, help="env steps of off-policy runs")
     p.add_argument("--scenario", default="gust")
+    p.add_argument("--repeats", type=int, default=3, help="interleaved measurements (median)")
     p.add_argument("--no-split", action="store_true", help="skip the in-process split run")
     p.add_argument("--write", action="store_true", help="write docs/performance.md's section")
     a = p.parse_args()
@@ -307,16 +310,23 @@ def main() -> None:
 def measure(algo: str, a: argparse.Namespace, tmp: Path, on_policy: bool) -> list[str]:
     """One algorithm's lines: end to end vs learner only, then the split."""
     steps = a.steps if on_policy else a.steps_off
-    wall = end_to_end(algo, a.scenario, steps, tmp / f"{algo}-e2e")
-    learner, n_envs = learner_only(algo, steps)
+    walls, learners = [], []
+    for i in range(a.repeats):  # interleaved: a drift of the machine hits both alike
+        walls.append(end_to_end(algo, a.scenario, steps, tmp / f"{algo}-e2e-{i}"))
+        learner, n_envs = learner_only(algo, steps)
+        learners.append(learner)
+    wall, learner = float(np.median(walls)), float(np.median(learners))
     rate = steps / wall
+    start = end_to_end(algo, a.scenario, 1, tmp / f"{algo}-start")  # one rollout, one evaluation
     lines = [f"{algo:5s} {n_envs:6d} {steps:8d} {rate:12.0f} {learner:14.0f} "
-             f"{rate / learner:6.2f}"]  # fmt: skip
+             f"{rate / learner:6.2f}",
+             f"    start-up: a 1-step wing-env train process takes {start:.1f} s (imports, env "
+             f"and model set-up, one rollout, one evaluation, saves)"]  # fmt: skip
     if not a.no_split:
         folder = tmp / f"{algo}-split"
         split, s_wall, updates = split_run(algo, a.scenario, steps, folder)
-        lines.append(f"    in-process train(): {s_wall:.1f} s; the process: {wall:.1f} s "
-                     f"(imports and start-up {wall - s_wall:.1f} s)")  # fmt: skip
+        inside = steps / s_wall / learner
+        lines.append(f"    in-process train(): {s_wall:.1f} s ({inside:.2f} x the learner's rate)")
         lines += split_lines(split, s_wall, updates)
     return lines
 

@@ -41,8 +41,6 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvWrapper
 
-from agents.control.lqg_batch import BatchLQG
-from agents.control.lqr import LQG
 from agents.learned.hyperparams import RESIDUAL_INPUTS, RESIDUAL_SCALE
 from agents.registry import algo_spec
 from wing_env.config_core import ConfigError
@@ -127,6 +125,8 @@ class ResidualLQGVecEnv(VecEnvWrapper):
 
     def __init__(self, venv, scale: float = RESIDUAL_SCALE) -> None:
         tables, scenario, self._groups = _design_source(venv)
+        from agents.control.lqg_batch import BatchLQG  # python-control: only for a residual
+
         self.lqg = BatchLQG(tables, scenario, venv.num_envs)
         self.scale = float(scale)
         self._u = np.zeros(venv.num_envs)
@@ -246,6 +246,8 @@ class ResidualController:
     def __init__(self, policy: Any, env: Any, scale: float, name: str = "ppo+lqg") -> None:
         self.policy = policy
         self._point = _GridPoint(env)
+        from agents.control.lqr import LQG
+
         self.lqg = LQG(self._point)
         self.scale = float(scale)
         self.name = name
