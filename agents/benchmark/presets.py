@@ -81,10 +81,12 @@ STANDARD_V1 = {
 #: (``results/standard/``, issue 21). Batched training (configs/agents/*.yaml, v2 blocks) to a
 #: plateau: each run stops at the first callback evaluation (20 per cap, 10 episodes each) where
 #: the last quarter of its training improved the best evaluation return by less than 2 % of
-#: the open-loop -> LQR gap, no earlier than a quarter of its cap; the cap is twice the
-#: config's n_timesteps (a run not plateaued at its budget trains on; one that plateaus
-#: earlier stops). How each run ended is in results.json. PPO from 10 training seeds, the
-#: others from 5; the residual ``ppo+lqg`` on ``servo`` and ``saturated`` only.
+#: the open-loop -> LQR gap, no earlier than a quarter of its cap. The on-policy caps are twice
+#: the config's n_timesteps (a run not plateaued at its budget trains on; one that plateaus
+#: earlier stops); the off-policy caps are their budgets (1M env steps: an SAC run to 2M cost
+#: more than six minutes of a core, and 25 of them would not fit the two hours). How each run
+#: ended is in results.json. PPO from 10 training seeds, the others from 5; the residual
+#: ``ppo+lqg`` on ``servo`` and ``saturated`` only.
 STANDARD = {
     "scenarios": ("gust", "mach-random", "servo", "flutter", "saturated"),
     "controllers": (*_CLASSICAL, "ppo", "sac", "td3", "ppo+lqg"),
@@ -92,7 +94,7 @@ STANDARD = {
     "controller_scenarios": {"ppo+lqg": ("servo", "saturated")},
     "episodes": 30,
     "timesteps": None,  # each agent config's n_timesteps, times cap_factor: the cap
-    "cap_factor": 2,
+    "cap_factor": {"ppo": 2, "ppo+lqg": 2},  # the others: their budget
     "n_envs": None,
     "train_seeds": 5,
     "train_seeds_per_algo": {"ppo": 10},

@@ -393,10 +393,14 @@ def _train_tasks(plan: _Plan, runs_root: Path, quick: bool, target) -> list[Trai
     from wing_env.report.io import check_no_clash, prepare_output_folder
 
     preset, hps = plan.preset, plan.hps
-    # to a plateau: the cap is cap_factor x the config's budget (the run may stop earlier)
-    factor = int(preset.get("cap_factor", 1)) if plan.timesteps is None else 1
+    # to a plateau: the cap is cap_factor[algo] x the config's budget (the run may stop earlier)
+    factor = preset.get("cap_factor", {}) if plan.timesteps is None else {}
     budget = {
-        a: int(hps[a]["n_timesteps"] * factor if plan.timesteps is None else plan.timesteps)
+        a: int(
+            hps[a]["n_timesteps"] * int(factor.get(a, 1))
+            if plan.timesteps is None
+            else plan.timesteps
+        )
         for a in plan.learned
     }
     tasks = [

@@ -64,7 +64,7 @@ def test_the_docs_v1_budget_is_the_committed_v1_runs():
 
 
 def test_the_v2_standard_plan_trains_to_a_plateau_with_its_seeds(tmp_path):
-    """PPO x 10 seeds, SAC/TD3 x 5, ppo+lqg x 5 on servo/saturated only; caps 2x the budget."""
+    """PPO x 10 seeds, SAC/TD3 x 5, ppo+lqg x 5 on servo/saturated only; PPO's caps 2x."""
     from agents.benchmark.run import _plan, _train_tasks
     from wing_env.report.io import prepare_output_folder
 
@@ -76,7 +76,9 @@ def test_the_v2_standard_plan_trains_to_a_plateau_with_its_seeds(tmp_path):
     for t in tasks:
         count.setdefault(t.algo, set()).add((t.scenario, t.seed))
         assert t.plateau_fraction == STANDARD["plateau_fraction"] and t.eval_episodes == 10
-        assert t.timesteps == STANDARD["cap_factor"] * plan.hps[t.algo]["n_timesteps"]
+        factor = STANDARD["cap_factor"].get(t.algo, 1)
+        assert t.timesteps == factor * plan.hps[t.algo]["n_timesteps"]
+        assert t.timesteps >= (2_000_000 if t.algo == "ppo" else 1_000_000)  # issue 21's floors
     assert len(count["ppo"]) == 5 * 10 and len(count["sac"]) == len(count["td3"]) == 5 * 5
     assert {sc for sc, _ in count["ppo+lqg"]} == {"servo", "saturated"}
     assert len(count["ppo+lqg"]) == 2 * 5
