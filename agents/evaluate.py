@@ -38,6 +38,7 @@ __all__ = [
     "aggregate",
     "episode_returns",
     "evaluate",
+    "plateau_for",
     "reference_gap",
     "run_chunk",
     "run_episode",
@@ -213,15 +214,31 @@ def reference_gap(scenario: str, episodes: int, env_id: str | None = None) -> fl
 
     seeds = tuple(EVAL_SEED + i for i in range(episodes))
     kw = () if env_id is None else (("env_id", env_id),)
-    means = {
-        c: float(
-            np.mean(
-                [r["return"] for r in run_chunk(EpisodeChunk(scenario, c, seeds, None, None, kw))]
-            )
-        )
+    returns = {
+        c: [r["return"] for r in run_chunk(EpisodeChunk(scenario, c, seeds, None, None, kw))]
         for c in ("openloop", "lqr")
     }
-    return means["lqr"] - means["openloop"]
+    return float(np.mean(returns["lqr"])) - float(np.mean(returns["openloop"]))
+
+
+def plateau_for(
+    scenario: str,
+    fraction: float,
+    cap: int,
+    episodes: int,
+    *,
+    min_timesteps: int | None = None,
+    env_id: str | None = None,
+):
+    """The :class:`agents.learned.plateau.Plateau` of a run of ``cap`` env steps.
+
+    No stop before ``min_timesteps`` (default a quarter of the cap); the gap is
+    :func:`reference_gap` on the run's ``episodes`` callback episodes.
+    """
+    from agents.learned.plateau import Plateau
+
+    floor = min_timesteps if min_timesteps is not None else max(1, int(cap) // 4)
+    return Plateau(float(fraction), int(floor), reference_gap(scenario, episodes, env_id))
 
 
 def _paired(episodes: list[dict[str, Any]]) -> None:

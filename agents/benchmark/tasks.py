@@ -85,19 +85,19 @@ def run_complete(out: Path, timesteps: int) -> bool:
 
 
 def task_plateau(task: TrainTask):
-    """The task's :class:`agents.learned.plateau.Plateau` (None: a fixed budget).
-
-    Its gap is measured on the evaluation callback's episodes
-    (:func:`agents.evaluate.reference_gap`).
-    """
+    """The task's :class:`agents.learned.plateau.Plateau` (None: a fixed budget)."""
     if task.plateau_fraction is None:
         return None
-    from agents.evaluate import reference_gap
-    from agents.learned.plateau import Plateau
+    from agents.evaluate import plateau_for
 
-    floor = task.min_timesteps if task.min_timesteps is not None else task.timesteps // 4
-    gap = reference_gap(task.scenario, task.eval_episodes, task.env_id)
-    return Plateau(float(task.plateau_fraction), max(1, int(floor)), gap)
+    return plateau_for(
+        task.scenario,
+        task.plateau_fraction,
+        task.timesteps,
+        task.eval_episodes,
+        min_timesteps=task.min_timesteps,
+        env_id=task.env_id,
+    )
 
 
 def run_train_task(task: TrainTask) -> str:

@@ -35,10 +35,10 @@ def cmd_train(args: argparse.Namespace) -> int:
     from agents.learned.train import train
 
     check_scenarios([args.scenario])
-    load_hyperparameters(args.algo, args.agent_config)  # a ConfigError before any folder
+    hp = load_hyperparameters(args.algo, args.agent_config)  # a ConfigError before any folder
     out = args.out or f"runs/{args.algo}-{args.scenario}"
     prepare_run_folder(out, option="--out", trust_pickle=args.trust_pickle)
-    plateau = _plateau(args)
+    plateau = _plateau(args, int(args.timesteps or hp["n_timesteps"]))
     path = train(
         args.algo,
         args.scenario,
@@ -51,27 +51,32 @@ def cmd_train(args: argparse.Namespace) -> int:
         progress_bar=not args.no_progress,
         trust_pickle=args.trust_pickle,
         restart=args.restart,
+        eval_episodes=TRAIN_EVAL_EPISODES,
         plateau=plateau,
     )
     print(f"model written to {path}/model.zip")
     return 0
 
 
-def _plateau(args: argparse.Namespace):
-    """``--until-plateau F``: the plateau criterion, its gap measured on the callback's episodes."""
+#: Episodes of each callback evaluation of ``wing-env train`` (and of its plateau's gap).
+TRAIN_EVAL_EPISODES = 5
+
+
+def _plateau(args: argparse.Namespace, cap: int):
+    """``--until-plateau F``: the plateau criterion of a run of ``cap`` env steps (or None)."""
     if args.until_plateau is None:
         if args.min_timesteps is not None:
             raise UserError("--min-timesteps: only with --until-plateau")
         return None
-    from agents.evaluate import reference_gap
-    from agents.learned.hyperparams import load_hyperparameters
-    from agents.learned.plateau import Plateau
+    from agents.evaluate import plateau_for
 
-    cap = args.timesteps
-    if cap is None:
-        cap = int(load_hyperparameters(args.algo, args.agent_config)["n_timesteps"])
-    floor = args.min_timesteps if args.min_timesteps is not None else max(1, cap // 4)
-    return Plateau(args.until_plateau, floor, reference_gap(args.scenario, 5))
+    return plateau_for(
+        args.scenario,
+        args.until_plateau,
+        cap,
+        TRAIN_EVAL_EPISODES,
+        min_timesteps=args.min_timesteps,
+    )
 
 
 def add_train(sub: Subparsers) -> None:
