@@ -117,7 +117,7 @@ def run_benchmark(
     name : str
         Report folder name.
     quick : bool
-        The :data:`QUICK` preset (a smoke run of about a minute on 2 cores) instead of
+        The :data:`QUICK` preset (a small run of about two minutes on 2 cores) instead of
         :data:`FULL`.
     scenarios, episodes, controllers, timesteps, train_seeds : optional
         Overrides of the preset. Requested controllers / scenarios must exist; preset ones

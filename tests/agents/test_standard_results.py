@@ -1,4 +1,5 @@
-"""The committed v1 standard run (results/standard-v1/): its policies reproduce its records."""
+"""The committed standard runs (results/standard-v1/, results/standard/): their contracts, and
+their policies reproduce their records."""
 
 from __future__ import annotations
 
@@ -12,21 +13,28 @@ pytest.importorskip("stable_baselines3")
 
 from agents.evaluate import evaluate  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2] / "results" / "standard-v1"
+RESULTS_DIR = Path(__file__).resolve().parents[2] / "results"
+ROOT = RESULTS_DIR / "standard-v1"
 RESULTS = ROOT / "results.json"
+V2 = RESULTS_DIR / "standard"
+#: The committed runs: their folder and the preset that made them.
+RUNS = {"standard-v1": ROOT, "standard": V2}
 
 pytestmark = pytest.mark.skipif(not RESULTS.is_file(), reason="no committed v1 standard run")
+needs_v2 = pytest.mark.skipif(
+    not (V2 / "results.json").is_file(), reason="no committed v2 standard run"
+)
 
 
-def _runs():
-    if not RESULTS.is_file():
+def _runs(folder: Path = ROOT):
+    if not (folder / "results.json").is_file():
         return []
-    data = json.loads(RESULTS.read_text())
+    data = json.loads((folder / "results.json").read_text())
     runs = data["metadata"]["training_runs"]
     first = {}
     for r in runs:  # one training run per algorithm
         first.setdefault(r["algo"], r)
-    return list(first.values())
+    return [(folder.name, r) for r in first.values()]
 
 
 def test_a_killed_and_resumed_repeat_gave_the_committed_results():
@@ -60,6 +68,37 @@ def test_the_standard_run_meets_its_own_contract():
     assert data["targets"], "the targets are reported"
 
 
+@needs_v2
+def test_the_v2_standard_run_is_the_preset_trained_to_its_plateau_criterion():
+    """results/standard/: the v2 preset's plan, each run's convergence record, its policies."""
+    from agents.benchmark.presets import STANDARD
+    from agents.registry import ENV_ID, LEARNED
+
+    data = json.loads((V2 / "results.json").read_text())
+    meta = data["metadata"]
+    assert meta["env_id"] == ENV_ID
+    assert tuple(data["scenarios"]) == STANDARD["scenarios"]
+    assert len(data["episodes"]) and data["episodes_per_scenario"] == STANDARD["episodes"]
+    runs = meta["training_runs"]
+    learned = [c for c in STANDARD["controllers"] if c in LEARNED]
+    for algo in learned:
+        where = STANDARD.get("controller_scenarios", {}).get(algo, STANDARD["scenarios"])
+        want = STANDARD["train_seeds_per_algo"].get(algo, STANDARD["train_seeds"])
+        for sc in STANDARD["scenarios"]:
+            seeds = {r["train_seed"] for r in runs if r["algo"] == algo and r["scenario"] == sc}
+            assert len(seeds) == (want if sc in where else 0), (algo, sc)
+    assert {r["algo"] for r in runs} == set(learned)
+    for r in runs:
+        assert (V2 / r["policy"] / "policy.npz").is_file()
+        conv = r["convergence"]
+        assert conv["fraction"] == STANDARD["plateau_fraction"]
+        assert conv["stopped"] in ("plateau", "cap"), r["folder"]
+        assert conv["min_timesteps"] <= conv["steps"] <= conv["cap"] == r["timesteps"]
+        if conv["stopped"] == "plateau":  # the criterion held where the run stopped
+            assert conv["improvement"] < conv["threshold"], r["folder"]
+    assert data["targets"], "the targets are reported"
+
+
 # Matrix products are bit-reproducible only on the BLAS kernel the run was made on (OpenBLAS
 # picks one per processor; agents.benchmark.provenance.blas_kernel). The committed v1 run
 # predates that record. Measured on an AMD EPYC (OpenBLAS Haswell kernel) against the committed
@@ -78,13 +117,16 @@ def _tolerances(data: dict) -> tuple[float, float]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("run", _runs(), ids=lambda r: f"{r['algo']}-{r['scenario']}")
-def test_a_committed_policy_reproduces_its_records(run):
-    data = json.loads(RESULTS.read_text())
+@pytest.mark.parametrize(
+    ("name", "run"), _runs(ROOT) + _runs(V2), ids=lambda x: x if isinstance(x, str) else x["algo"]
+)
+def test_a_committed_policy_reproduces_its_records(name, run):
+    folder = RUNS[name]
+    data = json.loads((folder / "results.json").read_text())
     rtol, pct_abs = _tolerances(data)
     seeds = data["metadata"]["seeds"]["episodes"][:5]
     algo, sc = run["algo"], run["scenario"]
-    got = evaluate([algo], sc, len(seeds), seeds[0], models={algo: str(ROOT / run["policy"])})
+    got = evaluate([algo], sc, len(seeds), seeds[0], models={algo: str(folder / run["policy"])})
     mine = [e for e in got["episodes"] if e["controller"] == algo]
     assert len(mine) == len(seeds)
     ref = {

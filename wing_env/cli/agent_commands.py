@@ -340,7 +340,9 @@ def add_benchmark(sub: Subparsers) -> None:
 
     p = sub.add_parser("benchmark", help="controllers x scenarios x seeds -> report")
     p.add_argument(
-        "--quick", action="store_true", help="smoke run: 6 episodes, 2 short PPO runs (~1 min)"
+        "--quick",
+        action="store_true",
+        help="small run: 4 episodes per scenario, PPO trained on gust from 2 seeds (~2 min)",
     )
     p.add_argument(
         "--name",
