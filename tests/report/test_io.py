@@ -285,3 +285,17 @@ def test_cli_reproduce_and_benchmark_refuse_before_computing(tmp_path, monkeypat
     one_line("--name", "not a folder")
     assert (user / "notes.txt").read_text() == "mine"
     assert sorted(os.listdir(tmp_path)) == ["user"]
+
+
+def test_a_cache_of_a_residual_controller_is_its_writers_after_a_kill(tmp_path):
+    """Names with '+' (``ppo+lqg``) round-trip through the manifest: a killed benchmark's
+    episode cache is still wing-env's when it starts again (it was a user's folder before)."""
+    from wing_env.report.io import own_files, prepare_owned_folder, write_marker
+
+    names = ["servo-ppo+lqg-seed0.json", "servo-lqg-model-based.json"]
+    first = prepare_owned_folder(tmp_path / "c", names, "episode-cache", "episode cache")
+    own_files(first, names)  # the manifest lists them; then the writer is killed
+    again = prepare_owned_folder(tmp_path / "c", names, "episode-cache", "episode cache")
+    assert again.state == "ours" and set(again.owned) == set(names)
+    with pytest.raises(RuntimeError, match="not plain entry names"):
+        write_marker(tmp_path / "c", ["../escape"], "episode-cache")

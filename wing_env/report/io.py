@@ -102,6 +102,10 @@ _INTERNAL = frozenset({MARKER, LOCK})
 _DISK_FULL = (errno.ENOSPC, errno.EDQUOT)
 MAX_NAME = 64
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+#: The names a manifest may list (the files and sub-folders the project writes): as a
+#: ``--name``, plus ``+`` (a controller such as ``ppo+lqg`` names its run, policy and
+#: episode-cache files).
+_ENTRY = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]*")
 _MAX_PATH = 4096
 _MAX_COMPONENT = 255
 
@@ -392,7 +396,7 @@ def _read_manifest(folder: Path) -> tuple[list[str], str | None] | None:
         return None
     files = data.get("files")
     if not isinstance(files, list) or not all(
-        isinstance(f, str) and _NAME.fullmatch(f) and f not in _INTERNAL for f in files
+        isinstance(f, str) and _ENTRY.fullmatch(f) and f not in _INTERNAL for f in files
     ):
         return None
     kind = data.get("kind")
@@ -443,7 +447,14 @@ def _article(word: str) -> str:
 
 
 def write_marker(folder: Path, files: Sequence[str], kind: str) -> None:
-    """Write (atomically) the manifest of a project-written folder."""
+    """Write (atomically) the manifest of a project-written folder.
+
+    Every name must be one the manifest reader accepts (:data:`_ENTRY`): a manifest the reader
+    then ignored would make the folder a user's, and its writer could never resume into it.
+    """
+    bad = [f for f in files if not _ENTRY.fullmatch(f) or f in _INTERNAL]
+    if bad:
+        raise RuntimeError(f"manifest of {folder}: names {bad[:3]} are not plain entry names")
     payload = {"wing_env_output": 1, "kind": kind, "files": sorted(set(files))}
     atomic_write_text(folder / MARKER, json.dumps(payload, indent=2) + "\n")
 
@@ -643,7 +654,7 @@ def write_output_folder(
             for entry in sorted(os.scandir(tmp), key=lambda e: e.name):
                 if entry.name == LOCK:
                     continue
-                if not entry.is_file(follow_symlinks=False) or not _NAME.fullmatch(entry.name):
+                if not entry.is_file(follow_symlinks=False) or not _ENTRY.fullmatch(entry.name):
                     raise RuntimeError(f"output builder wrote {entry.name!r}: plain files only")
                 new.append(entry.name)
             if target.state == "absent":
