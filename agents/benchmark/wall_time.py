@@ -6,15 +6,20 @@ measured outside it, by the shell that ran it, and recorded next to it by
 ``scripts/record_wall_time.py``; ``wing-env report-docs`` states it in the docs section when
 the record is there, so no doc carries a hand-typed time.
 
-    >>> rec = wall_time_record("wing-env benchmark --name standard", 0, 5400, cpu="x", cores=2)
+    >>> rec = wall_time_record("wing-env benchmark", [(0, 5400)], cpu="x", cores=2)
     >>> wall_time_sentence(rec)
-    'Wall time: 90.0 min (5400 s) on 2 cores (x), `wing-env benchmark --name standard`.'
+    'Wall time: 90.0 min (5400 s) on 2 cores (x), `wing-env benchmark`.'
+
+A run killed and started again is timed in segments, one per start of the command; its wall
+time is their sum (the time between them, when nothing ran, is not counted) and the sentence
+says how many there were.
 """
 
 from __future__ import annotations
 
 import datetime as dt
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +28,15 @@ __all__ = ["WALL_TIME_FILE", "read_wall_time", "wall_time_record", "wall_time_se
 #: File name of the record, in the benchmark's output folder.
 WALL_TIME_FILE = "wall-time.json"
 
-_KEYS = {"command": str, "start_utc": str, "end_utc": str, "wall_s": int, "cpu": str, "cores": int}
+_KEYS = {
+    "command": str,
+    "start_utc": str,
+    "end_utc": str,
+    "segments": int,
+    "wall_s": int,
+    "cpu": str,
+    "cores": int,
+}
 
 
 def _utc(epoch: int) -> str:
@@ -37,7 +50,11 @@ def _cpu_model() -> str:
 
 
 def wall_time_record(
-    command: str, start: int, end: int, *, cpu: str | None = None, cores: int | None = None
+    command: str,
+    segments: Sequence[tuple[int, int]],
+    *,
+    cpu: str | None = None,
+    cores: int | None = None,
 ) -> dict[str, Any]:
     """The record of one run's wall time.
 
@@ -45,8 +62,10 @@ def wall_time_record(
     ----------
     command : str
         The command that was timed.
-    start, end : int
-        Its start and end, seconds since the epoch (``date +%s``) [s].
+    segments : sequence of (int, int)
+        Start and end of each execution of the command, seconds since the epoch
+        (``date +%s``), in order: one for an uninterrupted run, one more per kill and
+        restart [s].
     cpu : str, optional
         The processor (default: this machine's, from ``/proc/cpuinfo``).
     cores : int, optional
@@ -55,18 +74,31 @@ def wall_time_record(
     Raises
     ------
     ValueError
-        ``end`` before ``start``, or a negative time (the field and the value).
+        No segment, a segment that ends before it starts or before the previous one ends, a
+        time that is not an int >= 0 (the field and the value).
     """
-    for name, v in (("start", start), ("end", end)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-            raise ValueError(f"{name} = {v!r}: must be seconds since the epoch (an int >= 0)")
-    if end < start:
-        raise ValueError(f"end = {end}: must be >= start = {start}")
+    if not segments:
+        raise ValueError("segments = []: at least one (start, end) is required")
+    last_end = 0
+    for i, seg in enumerate(segments):
+        start, end = seg
+        for name, v in (("start", start), ("end", end)):
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(
+                    f"segment {i} {name} = {v!r}: must be seconds since the epoch (an int >= 0)"
+                )
+        if end < start or start < last_end:
+            raise ValueError(
+                f"segment {i} = ({start}, {end}): must start after the previous end "
+                f"({last_end}) and end after its start"
+            )
+        last_end = end
     return {
         "command": command,
-        "start_utc": _utc(start),
-        "end_utc": _utc(end),
-        "wall_s": end - start,
+        "start_utc": _utc(segments[0][0]),
+        "end_utc": _utc(segments[-1][1]),
+        "segments": len(segments),
+        "wall_s": sum(end - start for start, end in segments),
         "cpu": cpu if cpu is not None else _cpu_model(),
         "cores": cores if cores is not None else (os.cpu_count() or 1),
     }
@@ -92,14 +124,19 @@ def read_wall_time(folder: str | Path) -> dict[str, Any] | None:
         v = data.get(key)
         if isinstance(v, bool) or not isinstance(v, kind):
             raise ValueError(f"wall-time record {path}: {key} = {v!r}: must be a {kind.__name__}")
-    if data["wall_s"] < 0 or data["cores"] < 1:
-        raise ValueError(f"wall-time record {path}: wall_s >= 0 and cores >= 1 required")
+    if data["wall_s"] < 0 or data["cores"] < 1 or data["segments"] < 1:
+        raise ValueError(
+            f"wall-time record {path}: wall_s >= 0, cores >= 1 and segments >= 1 required"
+        )
     return data
 
 
 def wall_time_sentence(rec: dict[str, Any]) -> str:
-    """One sentence for the docs: minutes, seconds, cores, processor, command."""
+    """One sentence for the docs: minutes, seconds, segments, cores, processor, command."""
+    n = rec["segments"]
+    again = "once" if n == 2 else f"{n - 1} times"
+    parts = f", in {n} segments: killed and started again {again}" if n > 1 else ""
     return (
-        f"Wall time: {rec['wall_s'] / 60:.1f} min ({rec['wall_s']} s) on {rec['cores']} cores "
-        f"({rec['cpu']}), `{rec['command']}`."
+        f"Wall time: {rec['wall_s'] / 60:.1f} min ({rec['wall_s']} s{parts}) on "
+        f"{rec['cores']} cores ({rec['cpu']}), `{rec['command']}`."
     )
