@@ -36,6 +36,7 @@ __all__ = [
     "claim_rows",
     "claims_table",
     "columns",
+    "convergence_table",
     "fmt_iv",
     "glance_table",
     "quiet_episodes",
@@ -318,3 +319,35 @@ def above_bound(statistics: dict[str, Any]) -> list[str]:
         for c, e in st["controllers"].items()
         if e.get("efficacy_above_bound")
     ]
+
+
+def convergence_table(results: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+    """How the training runs ended, per learned controller and scenario (runs to a plateau).
+
+    One row per (algorithm, scenario) in run order: the runs, how many stopped at their
+    plateau and how many reached their cap, and the env steps trained (median, min–max) out
+    of the cap. Empty when no run trained to a plateau (``training_runs[*].convergence``).
+    """
+    head = ["controller", "scenario", "runs", "plateau", "cap", "env steps: median [min, max]",
+            "cap [env steps]"]  # fmt: skip
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for t in results["metadata"]["training_runs"]:
+        if t.get("convergence"):
+            groups.setdefault((t["algo"], t["scenario"]), []).append(t["convergence"])
+    rows = []
+    for (algo, sc), conv in groups.items():
+        steps = sorted(c["steps"] for c in conv)
+        ended = [c["stopped"] for c in conv]
+        caps = sorted({c["cap"] for c in conv})
+        rows.append(
+            [
+                f"`{algo}`",
+                f"`{sc}`",
+                str(len(conv)),
+                str(ended.count("plateau")),
+                str(ended.count("cap")),
+                f"{float(np.median(steps)):.0f} [{steps[0]}, {steps[-1]}]",
+                "/".join(str(c) for c in caps),
+            ]
+        )
+    return head, rows

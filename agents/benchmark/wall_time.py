@@ -131,12 +131,16 @@ def read_wall_time(folder: str | Path) -> dict[str, Any] | None:
     return data
 
 
-def wall_time_sentence(rec: dict[str, Any]) -> str:
-    """One sentence for the docs: minutes, seconds, segments, cores, processor, command."""
+def wall_time_sentence(rec: dict[str, Any], source: str | None = None) -> str:
+    """One sentence for the docs: minutes, seconds, segments, cores, processor, command.
+
+    ``source``: the record's file name, cited at the end of the sentence.
+    """
     n = rec["segments"]
     again = "once" if n == 2 else f"{n - 1} times"
     parts = f", in {n} segments: killed and started again {again}" if n > 1 else ""
+    cite = f" (`{source}`)" if source else ""
     return (
         f"Wall time: {rec['wall_s'] / 60:.1f} min ({rec['wall_s']} s{parts}) on "
-        f"{rec['cores']} cores ({rec['cpu']}), `{rec['command']}`."
+        f"{rec['cores']} cores ({rec['cpu']}), `{rec['command']}`{cite}."
     )

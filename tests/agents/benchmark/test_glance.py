@@ -191,3 +191,22 @@ def test_quiet_episodes_are_flagged_and_the_returns_reported(tmp_path):
     lqr = np.array([e["return"] for e in res["episodes"] if e["scenario"] == "gust"
                     and e["controller"] == "lqr"])  # fmt: skip
     assert ret["lqr"]["estimate"] == pytest.approx(np.mean(np.sort(lqr)[3:9]))  # IQM of 12
+
+
+def test_how_the_runs_ended_is_one_table_per_algorithm_and_scenario(tmp_path):
+    results = _results()
+    assert glance.convergence_table(results)[1] == []  # fixed budgets: no table
+    assert "plateau or cap" not in render_report(results, tmp_path).to_markdown()
+    ends = [("plateau", 1500), ("cap", 4096), ("plateau", 2000), ("plateau", 3000)]
+    for run, (stopped, steps) in zip(results["metadata"]["training_runs"], ends):
+        run["convergence"] = {"criterion": "B(t) - B(3t/4) < f * gap", "fraction": 0.02,
+                              "min_timesteps": 1024, "stopped": stopped, "steps": steps,
+                              "cap": 4096}  # fmt: skip
+    head, rows = glance.convergence_table(results)
+    assert head[:5] == ["controller", "scenario", "runs", "plateau", "cap"]
+    assert rows == [
+        ["`ppo`", "`gust`", "2", "1", "1", "2798 [1500, 4096]", "4096"],
+        ["`ppo`", "`flutter`", "2", "2", "0", "2500 [2000, 3000]", "4096"],
+    ]
+    md = render_report(results, tmp_path).to_markdown()
+    assert md.index("## Training runs: plateau or cap") > md.index("## Returns")

@@ -76,7 +76,8 @@ def test_the_script_writes_a_record_that_report_docs_states(tmp_path):
     doc = tmp_path / "docs" / "benchmark.md"
     assert main(["report-docs", str(run / "results.json"), "--doc", str(doc)]) == 0
     text = doc.read_text()
-    assert "Wall time: 80.0 min (4800 s, in 2 segments" in text and f"`{WALL_TIME_FILE}`" in text
+    assert "Wall time: 80.0 min (4800 s, in 2 segments" in text
+    assert f"`wing-env benchmark --name standard` (`{WALL_TIME_FILE}`)." in text
     assert text.index("Wall time") > text.index(BEGIN)
 
 
