@@ -325,17 +325,34 @@ def convergence_table(results: dict[str, Any]) -> tuple[list[str], list[list[str
     """How the training runs ended, per learned controller and scenario (runs to a plateau).
 
     One row per (algorithm, scenario) in run order: the runs, how many stopped at their
-    plateau and how many reached their cap, and the env steps trained (median, min–max) out
-    of the cap. Empty when no run trained to a plateau (``training_runs[*].convergence``).
+    plateau and how many reached their cap, the env steps trained (median, min–max) out of
+    the cap, and each run's IQM efficacy over the benchmark episodes (25 % trimmed mean, no
+    CI), listed in the order of the env steps it trained: whether the runs that stopped early
+    are the weak ones. Empty when no run trained to a plateau (``training_runs[*].convergence``).
     """
+    from scipy.stats import trim_mean
+
     head = ["controller", "scenario", "runs", "plateau", "cap", "env steps: median [min, max]",
-            "cap [env steps]"]  # fmt: skip
-    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+            "cap [env steps]", "each run's IQM efficacy, fewest steps first"]  # fmt: skip
+    groups: dict[tuple[str, str], list[tuple[dict[str, Any], int]]] = {}
     for t in results["metadata"]["training_runs"]:
         if t.get("convergence"):
-            groups.setdefault((t["algo"], t["scenario"]), []).append(t["convergence"])
+            key = (t["algo"], t["scenario"])
+            groups.setdefault(key, []).append((t["convergence"], t["train_seed"]))
+    eff: dict[tuple[str, str, int], list[float]] = {}
+    for e in results["episodes"]:
+        x = e.get("efficacy")
+        if e.get("train_seed") is not None and x is not None and np.isfinite(x):
+            eff.setdefault((e["controller"], e["scenario"], e["train_seed"]), []).append(x)
     rows = []
-    for (algo, sc), conv in groups.items():
+    for (algo, sc), runs in groups.items():
+        conv = [c for c, _ in runs]
+        per_run = [
+            _fmt(float(trim_mean(eff[(algo, sc, seed)], 0.25)), 2)
+            if eff.get((algo, sc, seed))
+            else "–"
+            for c, seed in sorted(runs, key=lambda r: (r[0]["steps"], r[1]))
+        ]
         steps = sorted(c["steps"] for c in conv)
         ended = [c["stopped"] for c in conv]
         caps = sorted({c["cap"] for c in conv})
@@ -348,6 +365,7 @@ def convergence_table(results: dict[str, Any]) -> tuple[list[str], list[list[str
                 str(ended.count("cap")),
                 f"{float(np.median(steps)):.0f} [{steps[0]}, {steps[-1]}]",
                 "/".join(str(c) for c in caps),
+                ", ".join(per_run),
             ]
         )
     return head, rows

@@ -12,6 +12,7 @@ import re
 
 import numpy as np
 import pytest
+from scipy.stats import trim_mean
 
 from agents.benchmark import glance
 from agents.benchmark.presets import MIN_CLAIM_EPISODES
@@ -204,9 +205,22 @@ def test_how_the_runs_ended_is_one_table_per_algorithm_and_scenario(tmp_path):
                               "cap": 4096}  # fmt: skip
     head, rows = glance.convergence_table(results)
     assert head[:5] == ["controller", "scenario", "runs", "plateau", "cap"]
-    assert rows == [
+    assert [r[:7] for r in rows] == [
         ["`ppo`", "`gust`", "2", "1", "1", "2798 [1500, 4096]", "4096"],
         ["`ppo`", "`flutter`", "2", "2", "0", "2500 [2000, 3000]", "4096"],
     ]
+    # each run's IQM efficacy, in the order of its env steps (gust: seed 0 stopped first)
+    for row, sc in zip(rows, ("gust", "flutter")):
+        runs = sorted(
+            (r["convergence"]["steps"], r["train_seed"])
+            for r in results["metadata"]["training_runs"]
+            if r["scenario"] == sc
+        )
+        want = [
+            trim_mean([e["efficacy"] for e in results["episodes"] if e["scenario"] == sc
+                       and e["controller"] == "ppo" and e["train_seed"] == seed], 0.25)
+            for _, seed in runs
+        ]  # fmt: skip
+        assert row[7] == ", ".join(f"{w:.2g}" for w in want)
     md = render_report(results, tmp_path).to_markdown()
     assert md.index("## Training runs: plateau or cap") > md.index("## Returns")
