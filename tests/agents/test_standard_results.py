@@ -93,7 +93,10 @@ def test_the_v2_standard_run_is_the_preset_trained_to_its_plateau_criterion():
         conv = r["convergence"]
         assert conv["fraction"] == STANDARD["plateau_fraction"]
         assert conv["stopped"] in ("plateau", "cap"), r["folder"]
-        assert conv["min_timesteps"] <= conv["steps"] <= conv["cap"] == r["timesteps"]
+        # a run trains whole steps of all its envs: up to n_envs - 1 env steps past its cap
+        n_envs = int(data["agents"][r["algo"]]["n_envs"])
+        assert conv["cap"] == r["timesteps"]
+        assert conv["min_timesteps"] <= conv["steps"] < conv["cap"] + n_envs, r["folder"]
         if conv["stopped"] == "plateau":  # the criterion held where the run stopped
             assert conv["improvement"] < conv["threshold"], r["folder"]
     assert data["targets"], "the targets are reported"
