@@ -69,6 +69,26 @@ def test_the_standard_run_meets_its_own_contract():
 
 
 @needs_v2
+@pytest.mark.skipif(
+    not (V2 / "resume-check.json").is_file(), reason="no resume check of the v2 run"
+)
+def test_the_killed_and_resumed_v2_run_equals_an_uninterrupted_repeat():
+    """results/standard/resume-check.json: the committed v2 run was killed once while training
+    and resumed; an uninterrupted repeat of it gave the same results.json."""
+    from agents.benchmark.compare import canonical_sha256
+
+    check = json.loads((V2 / "resume-check.json").read_text())
+    committed, repeat = check["files"]
+    assert check["identical"] and not check["differences"]
+    assert committed["any_training_resumed"] is True and repeat["any_training_resumed"] is False
+    kinds = committed["training_runs"]
+    assert any(k.startswith("reused=false, retrained_after_interruption=true") for k in kinds)
+    assert any(k.startswith("reused=true") for k in kinds)
+    digest = canonical_sha256(json.loads((V2 / "results.json").read_text()))
+    assert digest == committed["sha256_without_bookkeeping"] == repeat["sha256_without_bookkeeping"]
+
+
+@needs_v2
 def test_the_v2_standard_run_is_the_preset_trained_to_its_plateau_criterion():
     """results/standard/: the v2 preset's plan, each run's convergence record, its policies."""
     from agents.benchmark.presets import STANDARD
