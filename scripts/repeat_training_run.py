@@ -23,7 +23,8 @@ import time
 from pathlib import Path
 
 from agents.benchmark.tasks import TrainTask, run_train_task
-from wing_env.report.io import atomic_write_text, read_json
+from agents.learned.run_folder import read_run_settings
+from wing_env.report.io import atomic_write_text
 
 #: The files of a run compared byte for byte (relative to the run folder).
 COMPARED = ("policy/policy.npz", "policy/policy.json", "convergence.json")
@@ -35,7 +36,9 @@ def _sha(path: Path) -> str | None:
 
 def task_of(run: Path, scratch: Path) -> TrainTask:
     """The benchmark task that trained ``run``, writing into ``scratch / run.name``."""
-    s = read_json(run / "run.json", "run settings")
+    s = read_run_settings(run)
+    if s is None:
+        raise ValueError("no run.json (not a training run folder)")
     plateau = s.get("plateau") or {}
     return TrainTask(
         algo=s["algo"],
@@ -61,7 +64,10 @@ def main() -> int:
     a = p.parse_args()
     rows = []
     for run in a.runs:
-        task = task_of(run, a.scratch)
+        try:
+            task = task_of(run, a.scratch)
+        except (ValueError, KeyError) as exc:
+            p.error(f"{run}: {exc}")
         if Path(task.out).exists():
             p.error(f"--scratch: {task.out} exists; a repeat trains into a new folder")
         t0 = time.perf_counter()

@@ -351,7 +351,7 @@ def convergence_table(results: dict[str, Any]) -> tuple[list[str], list[list[str
             _fmt(float(trim_mean(eff[(algo, sc, seed)], 0.25)), 2)
             if eff.get((algo, sc, seed))
             else "–"
-            for c, seed in sorted(runs, key=lambda r: (r[0]["steps"], r[1]))
+            for _, seed in sorted(runs, key=lambda r: (r[0]["steps"], r[1]))
         ]
         steps = sorted(c["steps"] for c in conv)
         ended = [c["stopped"] for c in conv]
